@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.25)
+project(haptic_impedance_lab LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Warnings are errors for project code only; third-party headers come in as SYSTEM.
+set(HAPTICS_WARNINGS -Wall -Wextra -Werror)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(cli)
+
+option(HAPTICS_BUILD_TESTS "Build unit tests" ON)
+option(HAPTICS_BUILD_BENCHMARKS "Build benchmarks" ON)
+if(HAPTICS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HAPTICS_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

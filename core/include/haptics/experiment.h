@@ -1,0 +1,93 @@
+// Experiment: the paper's haptic loop (Figs. 1-3) composed from its blocks. One
+// Step() is one sample T; its body reads as the tick, in order.
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+
+#include "haptics/bilateral.h"
+#include "haptics/environment.h"
+#include "haptics/observer.h"
+#include "haptics/operator.h"
+#include "haptics/plant.h"
+#include "haptics/rls.h"
+#include "haptics/smnn.h"
+#include "haptics/telemetry.h"
+
+namespace haptics {
+
+enum class LearnWhen { kAlways, kContact };
+
+struct EstimatorParams {
+  SmnnParams smnn;
+  RlsParams rls;
+  LearnWhen smnn_learn = LearnWhen::kAlways;  //!< SMNN learns every sample, or in contact only
+  double contact_force = 0.05;                //!< contact detector: F̂s above this [N]
+
+  void Validate(std::string_view path) const;
+};
+
+struct ObserverGains {
+  double gd = 1200.0;      //!< DOB cutoff (27) [rad/s]
+  double gob = 1200.0;     //!< RFOB cutoff (28) [rad/s]
+  double viscous = 0.5;    //!< friction D modelled in the RFOB [N·s/m]
+  double coulomb = 0.05;   //!< friction Fc modelled in the RFOB [N]
+
+  void Validate(std::string_view path) const;
+};
+
+struct ExperimentConfig {
+  double sample_time = 1e-4;  //!< T [s], paper: 0.1 ms
+  std::uint64_t seed = 1;     //!< initial SMNN weights
+  MotorParams plant;          //!< both motors
+  ObserverGains observer;
+  ControllerParams controller;
+  OperatorParams operator_input;
+  EnvironmentPtr environment;  //!< never null after loading
+  EstimatorParams estimator;
+
+  //! Validates every block (the environment validates when it is built).
+  void Validate() const;
+};
+
+struct ExperimentState {
+  long long step = 0;
+  MotorState master, slave;
+  ObserverState dob_m, dob_s, rfob_m, rfob_s;
+  OperatorState operator_input;
+  SmnnState smnn;
+  RlsState rls;
+  TelemetryRecord last;
+};
+
+class Experiment {
+ public:
+  explicit Experiment(ExperimentConfig config);
+
+  //! Advances one sample and returns its telemetry. Real-time safe: no allocation,
+  //! no locks, no I/O.
+  const TelemetryRecord& Step();
+  //! Back to t = 0 with the initial weights of `seed`.
+  void Reset();
+
+  //! Live operator force for the `live` profile, effective from the next step.
+  void SetLiveForce(double force) { state_.operator_input.live_force = force; }
+  //! Swaps the environment at a step boundary (no allocation: pointer swap).
+  void SetEnvironment(EnvironmentPtr environment);
+  //! Replaces the operator profile and hand.
+  void SetOperator(const OperatorParams& params);
+
+  const ExperimentConfig& config() const { return config_; }
+  const ExperimentState& state() const { return state_; }
+  const Smnn& network() const { return smnn_; }
+  double time() const { return state_.step * config_.sample_time; }
+
+ private:
+  ExperimentConfig config_;
+  Observer dob_, rfob_;
+  Smnn smnn_;
+  RlsEstimator rls_;
+  ExperimentState state_;
+};
+
+}  // namespace haptics

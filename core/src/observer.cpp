@@ -1,0 +1,37 @@
+#include "haptics/observer.h"
+
+#include <cmath>
+
+#include "haptics/check.h"
+#include "haptics/plant.h"
+
+namespace haptics {
+
+void ObserverParams::Validate(std::string_view path) const {
+  CheckPositive(JoinPath(path, "cutoff"), cutoff, 1e6);
+  CheckPositive(JoinPath(path, "mass_nominal"), mass_nominal, 1e3);
+  CheckPositive(JoinPath(path, "kt_nominal"), kt_nominal, 1e4);
+  CheckRange(JoinPath(path, "viscous"), viscous, 0.0, 1e4);
+  CheckRange(JoinPath(path, "coulomb"), coulomb, 0.0, 1e3);
+  CheckPositive(JoinPath(path, "coulomb_velocity"), coulomb_velocity, 1.0);
+}
+
+Observer::Observer(const ObserverParams& params, double sample_time, std::string_view path) : p_(params) {
+  p_.Validate(path);
+  CheckPositive("sample_time", sample_time, 1.0);
+  blend_ = -std::expm1(-p_.cutoff * sample_time);
+}
+
+ObserverState Observer::Initial(double velocity) const { return {p_.cutoff * p_.mass_nominal * velocity}; }
+
+double Observer::Estimate(const ObserverState& s, double velocity) const {
+  return s.z - p_.cutoff * p_.mass_nominal * velocity;
+}
+
+void Observer::Update(ObserverState& s, double current, double velocity) const {
+  const double friction = FrictionForce(p_.viscous, p_.coulomb, p_.coulomb_velocity, velocity);
+  const double u = p_.kt_nominal * current + p_.cutoff * p_.mass_nominal * velocity - friction;
+  s.z += blend_ * (u - s.z);
+}
+
+}  // namespace haptics
