@@ -1,14 +1,22 @@
 # core: the simulation. Pure computation: no threads, sockets, files or logging.
+set(HAPTICS_DEFAULT_CONFIG_FILE ${PROJECT_SOURCE_DIR}/config/default.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HAPTICS_DEFAULT_CONFIG_FILE})
+file(READ ${HAPTICS_DEFAULT_CONFIG_FILE} HAPTICS_DEFAULT_CONFIG)
+configure_file(src/default_config.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp @ONLY)
+
 add_library(haptics_core
+  src/check.cpp
   src/config.cpp
   src/environment.cpp
   src/experiment.cpp
   src/memorize.cpp
+  src/observer.cpp
   src/operator.cpp
   src/report.cpp
   src/rls.cpp
   src/smnn.cpp
   src/telemetry.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp
 )
 target_include_directories(haptics_core PUBLIC include)
 target_link_libraries(haptics_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

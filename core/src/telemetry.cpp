@@ -1,5 +1,7 @@
 #include "haptics/telemetry.h"
 
+#include <charconv>
+
 namespace haptics {
 
 TelemetryValues ToValues(const TelemetryRecord& r) {
@@ -12,6 +14,27 @@ int TelemetryFieldIndex(std::string_view name) {
     if (kTelemetryFields[i] == name) return static_cast<int>(i);
   }
   return -1;
+}
+
+std::string CsvHeader() {
+  std::string out;
+  for (std::size_t i = 0; i < kTelemetryFields.size(); ++i) {
+    if (i > 0) out += ',';
+    out += kTelemetryFields[i];
+  }
+  out += '\n';
+  return out;
+}
+
+void AppendCsvRow(std::string& out, const TelemetryRecord& r) {
+  char buffer[32];
+  const TelemetryValues values = ToValues(r);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i > 0) out += ',';
+    const auto result = std::to_chars(buffer, buffer + sizeof buffer, values[i]);
+    out.append(buffer, result.ptr);
+  }
+  out += '\n';
 }
 
 }  // namespace haptics

@@ -55,7 +55,7 @@ using Profile = std::variant<SinusoidProfile, RampProfile, StepProfile, ChirpPro
 std::string_view ProfileName(const Profile& profile);
 
 struct HandParams {
-  double damping = 0.0;    //!< b_h [N·s/m]
+  double damping = 10.0;   //!< b_h [N·s/m]; a relaxed grip, damps contact impacts
   double stiffness = 0.0;  //!< k_h [N/m]
 };
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <string_view>
 
 namespace haptics {
@@ -38,5 +39,11 @@ using TelemetryValues = std::array<double, kTelemetryFields.size()>;
 TelemetryValues ToValues(const TelemetryRecord& r);
 //! Index of a field name in kTelemetryFields, or −1.
 int TelemetryFieldIndex(std::string_view name);
+
+//! "t,x_m,...\n": the CSV header row.
+std::string CsvHeader();
+//! Appends one CSV row; numbers in shortest round-trip form, so a CSV file
+//! reproduces the run's doubles exactly.
+void AppendCsvRow(std::string& out, const TelemetryRecord& r);
 
 }  // namespace haptics

@@ -1,0 +1,263 @@
+// hapticsim: headless command-line runs of the haptic loop.
+//
+//   hapticsim run [--config FILE] [--set path=value ...] --duration S --out FILE.csv [--decimate N] [--quiet]
+//   hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--json] [--quiet]
+//   hapticsim memorize --data FILE.csv[:shift_m] ... --epochs E [--neurons N] [--target fhat_s|f_e]
+//                      [--config FILE] [--set ...] [--min-force F] [--no-shuffle] --out model.json [--quiet]
+//   hapticsim curve --model model.json [--from P --to P --points N]
+//
+// Exit code 0 on success, 2 on bad input with a one-line message naming what is wrong.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "haptics/check.h"
+#include "haptics/config.h"
+#include "haptics/memorize.h"
+#include "haptics/report.h"
+
+namespace {
+
+using haptics::ParamError;
+using nlohmann::json;
+
+constexpr const char* kUsage =
+    "usage:\n"
+    "  hapticsim run [--config FILE] [--set path=value ...] --duration S --out FILE.csv [--decimate N] [--quiet]\n"
+    "  hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--json] [--quiet]\n"
+    "  hapticsim memorize --data FILE.csv[:shift_m] ... --epochs E [--neurons N] [--target fhat_s|f_e]\n"
+    "                     [--config FILE] [--set path=value ...] [--min-force F] [--no-shuffle] --out model.json\n"
+    "  hapticsim curve --model model.json [--from P --to P --points N]\n";
+
+// Command-line options: repeated flags (--set, --data) keep every value in order.
+struct Args {
+  std::string command;
+  std::map<std::string, std::vector<std::string>> values;
+  std::map<std::string, bool> flags;
+
+  bool Has(const std::string& name) const { return values.count(name) > 0; }
+  const std::string& Get(const std::string& name) const {
+    const auto it = values.find(name);
+    if (it == values.end()) throw ParamError("--" + name, "is required");
+    return it->second.back();
+  }
+  double Number(const std::string& name, double fallback, double lo, double hi) const {
+    if (!Has(name)) return fallback;
+    const std::string& text = Get(name);
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size()) throw ParamError("--" + name, "\"" + text + "\" is not a number");
+    haptics::CheckRange("--" + name, value, lo, hi);
+    return value;
+  }
+  long long Integer(const std::string& name, long long fallback, long long lo, long long hi) const {
+    const double value = Number(name, static_cast<double>(fallback), static_cast<double>(lo), static_cast<double>(hi));
+    if (value != std::floor(value)) throw ParamError("--" + name, "must be an integer");
+    return static_cast<long long>(value);
+  }
+};
+
+Args Parse(int argc, char** argv, const std::map<std::string, bool>& known /* name → takes a value */) {
+  Args args;
+  args.command = argv[1];
+  for (int i = 2; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg.rfind("--", 0) != 0) throw ParamError(arg, "unexpected argument");
+    const std::string name = arg.substr(2);
+    const auto it = known.find(name);
+    if (it == known.end()) throw ParamError(arg, "unknown option for " + args.command);
+    if (!it->second) {
+      args.flags[name] = true;
+      continue;
+    }
+    if (i + 1 >= argc) throw ParamError(arg, "needs a value");
+    args.values[name].push_back(argv[++i]);
+  }
+  return args;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ParamError(path, "cannot open file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+haptics::LoadOptions FileModels() {
+  return {[](const std::string& name) { return haptics::ParseJson(ReadFile(name), name); }};
+}
+
+// The configuration JSON: the file given (or the built-in default) with --set applied.
+json ConfigJson(const Args& args) {
+  json j = args.Has("config") ? haptics::ParseJson(ReadFile(args.Get("config")), args.Get("config"))
+                              : haptics::DefaultConfigJson();
+  if (args.values.count("set")) {
+    for (const std::string& assignment : args.values.at("set")) {
+      const std::size_t eq = assignment.find('=');
+      if (eq == std::string::npos) throw ParamError("--set " + assignment, "expected path=value");
+      haptics::SetByPath(j, assignment.substr(0, eq), assignment.substr(eq + 1));
+    }
+  }
+  return j;
+}
+
+int Run(const Args& args) {
+  const haptics::ExperimentConfig config = haptics::LoadExperimentConfig(ConfigJson(args), FileModels());
+  const double duration = args.Number("duration", 0.0, config.sample_time, 1e5);
+  const long long decimate = args.Integer("decimate", 1, 1, 1000000);
+  const std::string out_path = args.Get("out");
+  std::ofstream out(out_path, std::ios::binary);
+  if (!out) throw ParamError(out_path, "cannot write file");
+  const bool quiet = args.flags.count("quiet");
+
+  haptics::Experiment experiment(config);
+  const long long steps = std::llround(duration / config.sample_time);
+  std::string buffer = haptics::CsvHeader();
+  int last_percent = -1;
+  for (long long i = 0; i < steps; ++i) {
+    const haptics::TelemetryRecord& r = experiment.Step();
+    if (i % decimate == 0) haptics::AppendCsvRow(buffer, r);
+    if (buffer.size() > (1 << 20)) {
+      out << buffer;
+      buffer.clear();
+    }
+    const int percent = static_cast<int>(100 * (i + 1) / steps);
+    if (!quiet && percent / 10 != last_percent / 10) {
+      std::fprintf(stderr, "\rrun: %3d%% (t = %.2f s)", percent, r.t);
+      last_percent = percent;
+    }
+  }
+  out << buffer;
+  if (!quiet) std::fprintf(stderr, "\n");
+  if (!out) throw ParamError(out_path, "write failed");
+  return 0;
+}
+
+int Reproduce(const Args& args) {
+  const double duration = args.Number("duration", 4.0, 1.0, 600.0);
+  const bool quiet = args.flags.count("quiet");
+  const haptics::ReproductionReport report =
+      haptics::Reproduce(ConfigJson(args), duration, [&](const std::string& name) {
+        if (!quiet) std::fprintf(stderr, "reproduce: %s\n", name.c_str());
+      });
+  if (args.flags.count("json")) {
+    std::cout << haptics::ToJson(report).dump() << "\n";
+  } else {
+    std::cout << haptics::ToTable(report);
+  }
+  return 0;
+}
+
+int Memorize(const Args& args) {
+  if (!args.Has("data")) throw ParamError("--data", "is required (FILE.csv[:shift_m], repeatable)");
+  const std::string target = args.Has("target") ? args.Get("target") : "fhat_s";
+  if (target != "fhat_s" && target != "f_e") throw ParamError("--target", "must be fhat_s or f_e");
+  std::vector<haptics::Dataset> datasets;
+  for (const std::string& spec : args.values.at("data")) {
+    std::string path = spec;
+    double shift = 0.0;
+    const std::size_t colon = spec.rfind(':');
+    if (colon != std::string::npos) {
+      path = spec.substr(0, colon);
+      const std::string shift_text = spec.substr(colon + 1);
+      std::size_t used = 0;
+      try {
+        shift = std::stod(shift_text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != shift_text.size()) throw ParamError("--data " + spec, "shift \"" + shift_text + "\" is not a number");
+    }
+    haptics::Dataset ds = haptics::DatasetFromCsv(ReadFile(path), target, path);
+    ds.shift = shift;
+    datasets.push_back(std::move(ds));
+  }
+  json config = ConfigJson(args);
+  haptics::SmnnParams params =
+      haptics::LoadSmnnParams(config.value("estimator", json::object()).value("smnn", json::object()));
+  params.neurons = static_cast<int>(args.Integer("neurons", params.neurons, 1, haptics::kMaxNeurons));
+  haptics::TrainOptions options;
+  options.epochs = static_cast<int>(args.Integer("epochs", 0, 1, 100000));
+  options.min_force = args.Number("min-force", options.min_force, 0.0, 1e3);
+  options.shuffle = !args.flags.count("no-shuffle");
+  options.seed = config.value("seed", 1ULL);
+  const bool quiet = args.flags.count("quiet");
+  const std::string out_path = args.Get("out");
+
+  const haptics::TrainResult result = haptics::Memorize(params, datasets, options, [&](const haptics::EpochReport& e) {
+    if (!quiet) std::fprintf(stderr, "\rmemorize: epoch %d/%d, rms S = %.4f N", e.epoch, e.epochs, e.rms_error);
+    return true;
+  });
+  if (!quiet) std::fprintf(stderr, "\n");
+  json sources = json::array();
+  for (const haptics::Dataset& ds : datasets) sources.push_back({{"file", ds.name}, {"shift", ds.shift}, {"samples", ds.x.size()}});
+  const json metadata{{"datasets", sources},
+                      {"target", target},
+                      {"epochs", result.history.size()},
+                      {"final_rms_error", result.history.back().rms_error}};
+  std::ofstream out(out_path, std::ios::binary);
+  if (!out) throw ParamError(out_path, "cannot write file");
+  out << haptics::ModelToJson(result.model, metadata).dump(2) << "\n";
+  if (!out) throw ParamError(out_path, "write failed");
+  return 0;
+}
+
+int Curve(const Args& args) {
+  const std::string path = args.Get("model");
+  const haptics::SmnnModel model = haptics::ModelFromJson(haptics::ParseJson(ReadFile(path), path), path);
+  const double from = args.Number("from", 0.0, -1.0, 1.0);
+  const double to = args.Number("to", 5e-3, -1.0, 1.0);
+  const int points = static_cast<int>(args.Integer("points", 101, 2, 100000));
+  std::printf("position,stiffness,force\n");
+  for (const haptics::CurvePoint& p : haptics::StiffnessCurve(model, from, to, points)) {
+    std::printf("%.9g,%.9g,%.9g\n", p.x, p.stiffness, p.force);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string command = argv[1];
+  try {
+    if (command == "run") {
+      return Run(Parse(argc, argv, {{"config", true}, {"set", true}, {"duration", true}, {"out", true},
+                                    {"decimate", true}, {"quiet", false}}));
+    }
+    if (command == "reproduce") {
+      return Reproduce(
+          Parse(argc, argv, {{"config", true}, {"set", true}, {"duration", true}, {"json", false}, {"quiet", false}}));
+    }
+    if (command == "memorize") {
+      return Memorize(Parse(argc, argv, {{"data", true}, {"epochs", true}, {"neurons", true}, {"target", true},
+                                         {"config", true}, {"set", true}, {"min-force", true}, {"no-shuffle", false},
+                                         {"out", true}, {"quiet", false}}));
+    }
+    if (command == "curve") {
+      return Curve(Parse(argc, argv, {{"model", true}, {"from", true}, {"to", true}, {"points", true}}));
+    }
+    std::fprintf(stderr, "hapticsim: unknown command \"%s\"\n%s", command.c_str(), kUsage);
+    return 2;
+  } catch (const ParamError& e) {
+    std::fprintf(stderr, "hapticsim %s: %s\n", command.c_str(), e.what());
+    return 2;
+  } catch (const nlohmann::json::exception& e) {
+    std::fprintf(stderr, "hapticsim %s: bad JSON: %s\n", command.c_str(), e.what());
+    return 2;
+  }
+}
