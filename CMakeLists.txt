@@ -17,6 +17,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(cli)
+add_subdirectory(server)
 
 option(HAPTICS_BUILD_TESTS "Build unit tests" ON)
 option(HAPTICS_BUILD_BENCHMARKS "Build benchmarks" ON)

@@ -20,3 +20,6 @@ gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI end to end: exit codes and outputs (tests/cli_test.sh).
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:hapticsim> ${PROJECT_SOURCE_DIR})
+
+# Server API, stream and shutdown tests (tests/server/).
+add_subdirectory(server)

@@ -1,0 +1,1 @@
+# haptic-server (issue 3)
