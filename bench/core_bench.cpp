@@ -1,2 +1,57 @@
+// Core benchmarks. Targets (README): one full Experiment::Step with the SMNN learning
+// (12 neurons) plus stiffness and RLS in a median of ≤ 300 ns; the wall time of a 10 s
+// simulated run. Run: ./build/bench/core_bench --benchmark_repetitions=5
+//   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
+
+#include "haptics/config.h"
+#include "haptics/experiment.h"
+#include "haptics/smnn.h"
+
+namespace {
+
+haptics::ExperimentConfig Config(const char* material) {
+  nlohmann::json j = haptics::DefaultConfigJson();
+  j["environment"] = {{"type", "preset"}, {"name", material}};
+  return haptics::LoadExperimentConfig(j);
+}
+
+// One tick: two plants (4 sub-steps each), two DOBs, two RFOBs, the controller, the
+// environment, the SMNN forward pass + learning + stiffness, and the RLS update.
+void BM_ExperimentStep(benchmark::State& state, const char* material) {
+  haptics::Experiment experiment(Config(material));
+  for (int i = 0; i < 2000; ++i) experiment.Step();  // into contact
+  for (auto _ : state) benchmark::DoNotOptimize(experiment.Step().k_nn);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK_CAPTURE(BM_ExperimentStep, gel, "gel");
+BENCHMARK_CAPTURE(BM_ExperimentStep, steel, "steel");
+
+// The SMNN alone: forward pass (8)-(9), stiffness (30) and one learning step (6)-(7).
+void BM_SmnnEvaluateLearn(benchmark::State& state) {
+  const haptics::Smnn net(haptics::SmnnParams{});
+  haptics::SmnnState w = net.Initial(1);
+  double x = 1.5e-3;
+  for (auto _ : state) {
+    const haptics::SmnnEval e = net.Evaluate(w, x, 0.01);
+    benchmark::DoNotOptimize(net.Learn(w, e, 6.0));
+    x = 3e-3 - x;  // alternate between two points so learning never settles
+  }
+}
+BENCHMARK(BM_SmnnEvaluateLearn);
+
+// 10 s of simulated time (100000 steps) from a fresh experiment.
+void BM_TenSecondRun(benchmark::State& state) {
+  const haptics::ExperimentConfig config = Config("gel");
+  for (auto _ : state) {
+    haptics::Experiment experiment(config);
+    double sum = 0.0;
+    for (int i = 0; i < 100000; ++i) sum += experiment.Step().f_nn;
+    benchmark::DoNotOptimize(sum);
+  }
+}
+BENCHMARK(BM_TenSecondRun)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
 BENCHMARK_MAIN();

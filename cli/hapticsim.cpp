@@ -114,6 +114,7 @@ json ConfigJson(const Args& args) {
 
 int Run(const Args& args) {
   const haptics::ExperimentConfig config = haptics::LoadExperimentConfig(ConfigJson(args), FileModels());
+  args.Get("duration");  // required
   const double duration = args.Number("duration", 0.0, config.sample_time, 1e5);
   const long long decimate = args.Integer("decimate", 1, 1, 1000000);
   const std::string out_path = args.Get("out");
@@ -188,6 +189,7 @@ int Memorize(const Args& args) {
       haptics::LoadSmnnParams(config.value("estimator", json::object()).value("smnn", json::object()));
   params.neurons = static_cast<int>(args.Integer("neurons", params.neurons, 1, haptics::kMaxNeurons));
   haptics::TrainOptions options;
+  args.Get("epochs");  // required
   options.epochs = static_cast<int>(args.Integer("epochs", 0, 1, 100000));
   options.min_force = args.Number("min-force", options.min_force, 0.0, 1e3);
   options.shuffle = !args.flags.count("no-shuffle");
@@ -229,9 +231,13 @@ int Curve(const Args& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    std::fputs(kUsage, argc < 2 ? stderr : stdout);
-    return argc < 2 ? 2 : 0;
+  if (argc < 2) {
+    std::fputs("hapticsim: missing command (see hapticsim --help)\n", stderr);
+    return 2;
+  }
+  if (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
+    std::fputs(kUsage, stdout);
+    return 0;
   }
   const std::string command = argv[1];
   try {
@@ -251,7 +257,7 @@ int main(int argc, char** argv) {
     if (command == "curve") {
       return Curve(Parse(argc, argv, {{"model", true}, {"from", true}, {"to", true}, {"points", true}}));
     }
-    std::fprintf(stderr, "hapticsim: unknown command \"%s\"\n%s", command.c_str(), kUsage);
+    std::fprintf(stderr, "hapticsim: unknown command \"%s\" (see hapticsim --help)\n", command.c_str());
     return 2;
   } catch (const ParamError& e) {
     std::fprintf(stderr, "hapticsim %s: %s\n", command.c_str(), e.what());

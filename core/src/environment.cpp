@@ -40,8 +40,9 @@ class HuntCrossley final : public Environment {
   Contact Evaluate(double x, double v) const override {
     const double pen = x - surface();
     if (pen <= 0.0) return {};
-    const double pn = std::pow(pen, p_.n);
-    const double dpn = p_.n * pn / pen;  // n pⁿ⁻¹
+    // pow is the costliest call of a step; n = 1 (the gel) needs none.
+    const double pn = p_.n == 1.0 ? pen : std::pow(pen, p_.n);
+    const double dpn = p_.n == 1.0 ? 1.0 : p_.n * pn / pen;  // n pⁿ⁻¹
     return Push(pn * (p_.k + p_.lambda * v), dpn * (p_.k + p_.lambda * v));
   }
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string_view>
+#include <utility>
 
 #include "haptics/bilateral.h"
 #include "haptics/environment.h"
@@ -76,6 +77,10 @@ class Experiment {
   void SetEnvironment(EnvironmentPtr environment);
   //! Replaces the operator profile and hand.
   void SetOperator(const OperatorParams& params);
+  //! Real-time variant of SetOperator for an already validated `params`: swaps it in
+  //! at a step boundary and hands the old operator back in `params`, so that no
+  //! allocation or deallocation happens on the caller's (real-time) thread.
+  void SwapOperator(OperatorParams& params) noexcept { std::swap(config_.operator_input, params); }
 
   const ExperimentConfig& config() const { return config_; }
   const ExperimentState& state() const { return state_; }

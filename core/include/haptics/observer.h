@@ -9,7 +9,7 @@
 // The nominal plant Mn ẍ = Ktn I − F_dis gives F_dis = Ktn I − Mn ẍ, and writing
 // Mn ẍ as gd Mn ẋ − gd Mn ẋ·gd/(s+gd) moves the derivative into the filter, so only
 // velocity is needed. The RFOB additionally removes the modelled friction
-// D ẋ + Fc tanh(ẋ/v_c); F_int and F_g are zero for this horizontal 1-DOF axis. The
+// D ẋ + Fc ẋ/(|ẋ| + v_c); F_int and F_g are zero for this horizontal 1-DOF axis. The
 // RFOB therefore estimates the reaction against +x motion: ≈ −Fh on the master,
 // ≈ +Fe on the slave.
 //

@@ -1,13 +1,14 @@
 // Motor plant: one linear motor with its moving load (master or slave), +x toward
 // the environment.
 //
-//   Ma ẍ = Kta I + F_ext(x, ẋ) − D ẋ − Fc tanh(ẋ / v_c)                       [N]
+//   Ma ẍ = Kta I + F_ext(x, ẋ) − D ẋ − Fc ẋ / (|ẋ| + v_c)                      [N]
 //
 // Ma, Kta are the actual mass and torque (force) constant; the controller and the
 // observers only know the nominal Mn, Ktn, which may differ (ΔM, ΔKt of (25)-(26)).
 // F_ext is the operator force on the master (+Fh) and the environment reaction on
-// the slave (−Fe). Coulomb friction uses a tanh-smoothed sign so that the ODE stays
-// Lipschitz at ẋ = 0; v_c sets the width of that transition.
+// the slave (−Fe). Coulomb friction uses the smoothed sign ẋ/(|ẋ| + v_c), the same
+// form as the paper's (10), so that the ODE stays Lipschitz at ẋ = 0 (v_c sets the
+// width of the transition) and costs no transcendental function per sub-step.
 //
 // Integration: semi-implicit (symplectic) Euler over `substeps` equal sub-steps of
 // the sample time, the motor current held (zero-order hold of the DAC) and F_ext
@@ -39,9 +40,9 @@ struct MotorState {
   double a = 0.0;  //!< acceleration of the last sub-step [m/s²]
 };
 
-//! Friction force opposing motion, D ẋ + Fc tanh(ẋ / v_c) [N].
+//! Friction force opposing motion, D ẋ + Fc ẋ/(|ẋ| + v_c) [N].
 inline double FrictionForce(double viscous, double coulomb, double coulomb_velocity, double v) {
-  return viscous * v + coulomb * std::tanh(v / coulomb_velocity);
+  return viscous * v + coulomb * v / (std::abs(v) + coulomb_velocity);
 }
 
 //! Advances the motor by `dt` seconds with `current` [A] held. `external_force(x, v)`
