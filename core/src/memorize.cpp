@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -94,7 +95,7 @@ TrainResult Memorize(const SmnnParams& params, const std::vector<Dataset>& datas
   CheckCount("epochs", options.epochs, 1, 100000);
   CheckRange("min_force", options.min_force, 0.0, 1e3);
   CheckDatasets(datasets);
-  const Smnn net(params, "params");
+  params.Validate("params");
 
   // Every usable sample, as (dataset, row); the same list each epoch, reordered.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> samples;
@@ -107,6 +108,20 @@ TrainResult Memorize(const SmnnParams& params, const std::vector<Dataset>& datas
   }
   if (samples.empty()) throw ParamError("min_force", "no sample has a force above " + FormatNumber(options.min_force));
 
+  SmnnParams fitted = params;
+  if (options.normalize_inputs) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo, v_max = 0.0;
+    for (const auto& [d, i] : samples) {
+      const double x = datasets[d].x[i] + datasets[d].shift;
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+      v_max = std::max(v_max, std::abs(datasets[d].v[i]));
+    }
+    fitted.input.position_offset = 0.5 * (lo + hi);
+    fitted.input.position_scale = std::max(0.5 * (hi - lo), 1e-9);
+    fitted.input.velocity_scale = std::max(v_max, 1e-9);
+  }
+  const Smnn net(fitted, "params");
   TrainResult result{{net, net.Initial(options.seed)}, {}};
   SmnnState& w = result.model.weights;
   std::mt19937_64 order_engine(options.seed ^ 0x9E3779B97F4A7C15ULL);

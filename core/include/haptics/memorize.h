@@ -37,6 +37,10 @@ struct TrainOptions {
   bool shuffle = true;          //!< visit samples in a seeded random order each epoch
   double min_force = 0.0;       //!< use only samples whose force exceeds this [N] (contact)
   std::uint64_t seed = 1;       //!< initial weights and shuffling
+  //! Fit the input normalization to the data: position offset and scale map the
+  //! (shifted) positions used onto [−1, 1], velocity scale maps max |ẋ| to 1. The
+  //! params' own input scaling is used when false.
+  bool normalize_inputs = true;
 };
 
 struct EpochReport {
