@@ -1,1 +1,114 @@
+// RLS Kelvin-Voigt baseline: exact recovery with rich excitation, frozen out of contact.
+#include "haptics/rls.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "haptics/check.h"
+
+namespace haptics {
+namespace {
+
+constexpr double kT = 1e-4;
+
+// x(t) = x0 + 0.3 mm + Σ A_i sin(ω_i t), three incommensurate tones: rich in both x
+// and ẋ, so [x, ẋ, 1] is persistently exciting.
+struct Excitation {
+  double x0 = 1.0e-3;
+  double x(double t) const {
+    return x0 + 3e-4 + 2e-4 * std::sin(3.1 * t) + 1e-4 * std::sin(17.3 * t + 0.4) + 5e-5 * std::sin(61.0 * t + 1.1);
+  }
+  double v(double t) const {
+    return 2e-4 * 3.1 * std::cos(3.1 * t) + 1e-4 * 17.3 * std::cos(17.3 * t + 0.4) +
+           5e-5 * 61.0 * std::cos(61.0 * t + 1.1);
+  }
+};
+
+TEST(Rls, RecoversExactKelvinVoigtParameters) {
+  struct Case { double k, b; };
+  for (const Case c : {Case{6000.0, 15.0}, Case{62000.0, 0.0}, Case{2000.0, 80.0}}) {
+    const RlsEstimator rls(RlsParams{});
+    RlsState s = rls.Initial();
+    const Excitation ex;
+    for (int n = 0; n < 50000; ++n) {  // 5 s at 10 kHz
+      const double t = n * kT, x = ex.x(t), v = ex.v(t);
+      rls.Update(s, x, v, c.k * (x - ex.x0) + c.b * v, true);
+    }
+    const RlsEstimate e = rls.Estimate(s);
+    // Noise-free data: measured |Δk| ≤ 7.6e-10 N/m, |Δb| ≤ 5.9e-12 N·s/m (the prior's
+    // effect decays with forgetting); tolerances 10x.
+    EXPECT_NEAR(e.k, c.k, 8e-9) << c.k;
+    EXPECT_NEAR(e.b, c.b, 6e-11) << c.k;
+  }
+}
+
+TEST(Rls, FrozenOutOfContact) {
+  const RlsEstimator rls(RlsParams{});
+  RlsState s = rls.Initial();
+  const Excitation ex;
+  for (int n = 0; n < 20000; ++n) {
+    const double t = n * kT;
+    rls.Update(s, ex.x(t), ex.v(t), 6000.0 * (ex.x(t) - ex.x0), true);
+  }
+  const RlsState before = s;
+  ASSERT_TRUE(s.in_contact);
+  for (int n = 0; n < 1000; ++n) rls.Update(s, 0.0, -0.1, 123.0 * n, false);  // garbage, but not in contact
+  EXPECT_FALSE(s.in_contact);
+  EXPECT_EQ(s.theta, before.theta);
+  EXPECT_EQ(s.covariance, before.covariance);
+  EXPECT_EQ(s.contact_reference, before.contact_reference);
+  EXPECT_EQ(rls.Estimate(s).k, rls.Estimate(before).k);
+}
+
+TEST(Rls, NeverInContactNeverLearns) {
+  const RlsEstimator rls(RlsParams{});
+  RlsState s = rls.Initial();
+  for (int n = 0; n < 100; ++n) rls.Update(s, 1e-3 * n, 0.01, 5.0, false);
+  EXPECT_EQ(s.theta, Eigen::Vector3d::Zero());
+  EXPECT_EQ(rls.Estimate(s).k, 0.0);
+}
+
+// Re-contact at a different position re-centres x_ref; the intercept carries over, so
+// an exact estimate predicts the force at the new contact without a transient.
+TEST(Rls, ReContactKeepsAnExactEstimate) {
+  const RlsEstimator rls(RlsParams{});
+  RlsState s = rls.Initial();
+  const Excitation ex;
+  const double k = 6000.0, b = 15.0;
+  for (int n = 0; n < 50000; ++n) {
+    const double t = n * kT, x = ex.x(t), v = ex.v(t);
+    rls.Update(s, x, v, k * (x - ex.x0) + b * v, true);
+  }
+  rls.Update(s, 0.0, 0.0, 0.0, false);
+  const RlsEstimate before = rls.Estimate(s);
+  const double x = 1.7e-3, v = 0.01;
+  rls.Update(s, x, v, k * (x - ex.x0) + b * v, true);
+  EXPECT_DOUBLE_EQ(s.contact_reference, x);
+  // The prediction error at the new contact is ~0, so one update barely moves θ.
+  // Measured |Δk| 9e-13 and 2e-10 N/m; tolerances 10x.
+  EXPECT_NEAR(rls.Estimate(s).k, before.k, 1e-11);
+  EXPECT_NEAR(rls.Estimate(s).k, k, 2e-9);
+}
+
+TEST(Rls, RejectsBadParamsNamingThePath) {
+  RlsParams p;
+  p.forgetting = 1.5;
+  try {
+    RlsEstimator r(p);
+    FAIL();
+  } catch (const ParamError& e) {
+    EXPECT_EQ(e.path(), "estimator.rls.forgetting");
+  }
+  p = RlsParams{};
+  p.initial_variance = -1.0;
+  try {
+    RlsEstimator r(p, "rls");
+    FAIL();
+  } catch (const ParamError& e) {
+    EXPECT_EQ(e.path(), "rls.initial_variance");
+  }
+}
+
+}  // namespace
+}  // namespace haptics
