@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "haptics/config.h"
+#include "haptics/memorize.h"
 
 namespace haptics {
 namespace {
@@ -18,6 +19,9 @@ double Median(std::vector<double> v) {
   const double upper = v[mid];
   return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + mid));
 }
+
+constexpr int kMemorizationNeurons = 26;  // Table I, Fig. 13
+constexpr int kMemorizationEpochs = 100;
 
 struct Bands {
   std::vector<double> edges;  // lower edges, ascending, edges[0] = 0
@@ -114,13 +118,13 @@ RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const std::vector
 
 ReproductionReport Reproduce(const nlohmann::json& base, double duration,
                              const std::function<void(const std::string&)>& progress) {
+  ReproductionReport report;
   struct Material {
     std::string name;
     std::vector<double> edges;
     bool thirds;
   };
   const std::vector<Material> materials{{"gel", {}, false}, {"sponge", {}, true}, {"steel", {5e-5}, false}};
-  ReproductionReport report;
   for (const Material& m : materials) {
     if (progress) progress(m.name);
     nlohmann::json j = base;
@@ -137,6 +141,86 @@ ReproductionReport Reproduce(const nlohmann::json& base, double duration,
     report.max_pos_err = std::max(report.max_pos_err, score.max_pos_err);
     report.max_force_err = std::max(report.max_force_err, score.max_force_err);
     report.materials.push_back(std::move(score));
+  }
+  if (progress) progress("memorization");
+  report.memorization = ReproduceMemorization(base, kMemorizationNeurons, kMemorizationEpochs);
+  return report;
+}
+
+MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons, int epochs) {
+  struct Item {
+    std::string name;
+    double shift;
+  };
+  const std::vector<Item> items{{"gel", 0.0}, {"sponge", 4e-3}};
+  nlohmann::json j = base;
+  j["operator"]["profile"] = {{"type", "ramp"}, {"rate", 5.0}, {"max", 13.0}};
+  const double duration = 3.0;
+  const double surface = j.contains("environment") && j["environment"].contains("surface")
+                             ? j["environment"]["surface"].get<double>()
+                             : kDefaultSurface;
+
+  // Record each material, train one network on all of them.
+  std::vector<ExperimentConfig> configs;
+  std::vector<RunOutput> runs;
+  std::vector<Dataset> datasets;
+  for (const Item& item : items) {
+    j["environment"] = {{"type", "preset"}, {"name", item.name}, {"surface", surface}};
+    configs.push_back(LoadExperimentConfig(j));
+    runs.push_back(Run(configs.back(), duration));
+    Dataset ds;
+    ds.name = item.name;
+    ds.shift = item.shift;
+    for (const TelemetryRecord& r : runs.back().records) {
+      ds.x.push_back(r.x_s);
+      ds.v.push_back(r.v_s);
+      ds.force.push_back(r.fhat_s);
+    }
+    datasets.push_back(std::move(ds));
+  }
+  SmnnParams params = configs.front().estimator.smnn;
+  params.neurons = neurons;
+  TrainOptions options;
+  options.epochs = epochs;
+  options.min_force = configs.front().estimator.contact_force;
+  options.seed = configs.front().seed;
+  const TrainResult trained = Memorize(params, datasets, options);
+  const auto model = std::make_shared<const SmnnModel>(trained.model);
+
+  MemorizationReport report;
+  report.neurons = neurons;
+  report.epochs = static_cast<int>(trained.history.size());
+  report.final_rms_error = trained.history.back().rms_error;
+  for (std::size_t m = 0; m < items.size(); ++m) {
+    MemorizedMaterial out;
+    out.name = items[m].name;
+    out.shift = items[m].shift;
+    for (const TelemetryRecord& r : runs[m].records) out.p_max = std::max(out.p_max, r.p);
+    // The memorized curve against the true stiffness over the pressed range.
+    const Environment& truth = *configs[m].environment;
+    std::vector<double> errors;
+    const int points = 50;
+    for (int i = 1; i <= points; ++i) {
+      const double x = surface + out.p_max * i / points;
+      const double k_true = truth.Evaluate(x, 0.0).stiffness;
+      const double k_curve = model->network.Evaluate(model->weights, x + out.shift, 0.0).stiffness;
+      errors.push_back(std::abs(k_curve - k_true) / k_true);
+    }
+    out.curve_max_rel_err = *std::max_element(errors.begin(), errors.end());
+    out.curve_median_rel_err = Median(errors);
+    // Imitation: the network replaces the material under the same operator input.
+    ExperimentConfig imitation = configs[m];
+    imitation.environment = MakeNetworkEnvironment(model, out.shift, surface);
+    const RunOutput replay = Run(imitation, duration);
+    double sum_sq = 0.0, peak = 0.0;
+    for (std::size_t i = 0; i < replay.records.size(); ++i) {
+      const double d = replay.records[i].f_e - runs[m].records[i].f_e;
+      sum_sq += d * d;
+      peak = std::max(peak, runs[m].records[i].f_e);
+    }
+    out.imitation_rmse = std::sqrt(sum_sq / replay.records.size());
+    out.imitation_rel = out.imitation_rmse / peak;
+    report.materials.push_back(out);
   }
   return report;
 }
@@ -164,8 +248,23 @@ nlohmann::json ToJson(const ReproductionReport& report) {
                          {"nonfinite_events", s.nonfinite_events},
                          {"bands", bands}});
   }
+  nlohmann::json memorized = nlohmann::json::array();
+  for (const MemorizedMaterial& m : report.memorization.materials) {
+    memorized.push_back({{"name", m.name},
+                         {"shift", m.shift},
+                         {"p_max", m.p_max},
+                         {"curve_max_rel_err", m.curve_max_rel_err},
+                         {"curve_median_rel_err", m.curve_median_rel_err},
+                         {"imitation_rmse", m.imitation_rmse},
+                         {"imitation_rel", m.imitation_rel}});
+  }
   return {{"materials", materials},
-          {"tracking", {{"max_pos_err", report.max_pos_err}, {"max_force_err", report.max_force_err}}}};
+          {"tracking", {{"max_pos_err", report.max_pos_err}, {"max_force_err", report.max_force_err}}},
+          {"memorization",
+           {{"neurons", report.memorization.neurons},
+            {"epochs", report.memorization.epochs},
+            {"final_rms_error", report.memorization.final_rms_error},
+            {"materials", memorized}}}};
 }
 
 std::string ToTable(const ReproductionReport& report) {
@@ -191,6 +290,18 @@ std::string ToTable(const ReproductionReport& report) {
   std::snprintf(line, sizeof line, "tracking in settled contact: max |x_m - x_s| = %.1f um, max |f_h - f_e| = %.4f N\n",
                 report.max_pos_err * 1e6, report.max_force_err);
   out += line;
+  const MemorizationReport& mem = report.memorization;
+  std::snprintf(line, sizeof line, "memorization (%d neurons, %d epochs, training rms S = %.4f N):\n", mem.neurons,
+                mem.epochs, mem.final_rms_error);
+  out += line;
+  for (const MemorizedMaterial& m : mem.materials) {
+    std::snprintf(line, sizeof line,
+                  "  %-7s shift %.1f mm, pressed %.3f mm: curve error max %.1f%% median %.1f%%; imitation f_e rms "
+                  "%.4f N = %.2f%% of peak\n",
+                  m.name.c_str(), m.shift * 1e3, m.p_max * 1e3, 100 * m.curve_max_rel_err,
+                  100 * m.curve_median_rel_err, m.imitation_rmse, 100 * m.imitation_rel);
+    out += line;
+  }
   return out;
 }
 

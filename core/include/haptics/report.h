@@ -58,11 +58,35 @@ RunOutput Run(const ExperimentConfig& config, double duration);
 RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const std::vector<double>& band_edges, bool thirds,
                   const ScoreOptions& options = {});
 
+//! Memorization (Figs. 12-13) and imitation of one material.
+struct MemorizedMaterial {
+  std::string name;
+  double shift = 0;              //!< position shift in the network [m]
+  double p_max = 0;              //!< deepest penetration of the recording [m]
+  double curve_max_rel_err = 0;  //!< max |k_curve − k_true| / k_true over the pressed range
+  double curve_median_rel_err = 0;
+  double imitation_rmse = 0;     //!< RMS of f_e(imitation) − f_e(original) [N]
+  double imitation_rel = 0;      //!< imitation_rmse / peak f_e of the original
+};
+
+struct MemorizationReport {
+  int neurons = 0;
+  int epochs = 0;
+  double final_rms_error = 0;  //!< training RMS of S in the last epoch [N]
+  std::vector<MemorizedMaterial> materials;
+};
+
 struct ReproductionReport {
   std::vector<RunScore> materials;
   double max_pos_err = 0;    //!< over all materials [m]
   double max_force_err = 0;  //!< over all materials [N]
+  MemorizationReport memorization;
 };
+
+//! Fig. 13: gel and sponge pressed by the unidirectional ramp of Fig. 12 (5 N/s up
+//! to 13 N, 3 s), memorized into one network of `neurons` with the sponge shifted by
+//! 4 mm, then each replayed as a `network` environment under the same ramp.
+MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons, int epochs);
 
 //! Runs gel, sponge and steel on `base` (a config JSON; its environment is replaced
 //! by each preset at the same surface) for `duration` seconds each. `progress` is
