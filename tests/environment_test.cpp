@@ -183,7 +183,8 @@ TEST(Environment, GelPreset) {
     // Viscous: F = k p + λ p ṗ, λ = 3e4; no jump at contact (F → 0 as p → 0 at any ṗ).
     EXPECT_NEAR(gel->Evaluate(1e-3 + p, 0.05).force, 6000.0 * p + 3e4 * p * 0.05, 1e-12);
   }
-  EXPECT_NEAR(gel->Evaluate(1e-3 + 1e-9, 0.1).force, 6000.0 * 1e-9 + 3e4 * 1e-9 * 0.1, 1e-20);
+  const double tiny = (1e-3 + 1e-9) - 1e-3;  // the penetration the environment computes
+  EXPECT_NEAR(gel->Evaluate(1e-3 + 1e-9, 0.1).force, 6000.0 * tiny + 3e4 * tiny * 0.1, 1e-20);
   EXPECT_EQ(PaperStiffness("gel"), 6000.0);
 }
 
