@@ -1,1 +1,281 @@
+// SMNN (3)-(10), (30): generic properties, parametrized on SmnnParams (the network is
+// being tuned elsewhere; nothing here depends on particular default values).
+#include "haptics/smnn.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "haptics/check.h"
+
+namespace haptics {
+namespace {
+
+struct Case {
+  std::string name;
+  SmnnParams params;
+};
+
+SmnnParams Make(int neurons, bool bias, double offset, double position_scale, double velocity_scale, double alpha,
+                double law_dt, double init_weight) {
+  SmnnParams p;
+  p.neurons = neurons;
+  p.input.bias = bias;
+  p.input.position_offset = offset;
+  p.input.position_scale = position_scale;
+  p.input.velocity_scale = velocity_scale;
+  p.alpha = alpha;
+  p.law_dt = law_dt;
+  p.init_weight = init_weight;
+  return p;
+}
+
+std::vector<Case> Cases() {
+  return {
+      {"defaults", SmnnParams{}},
+      {"no_bias", Make(8, false, 0.0, 1e-3, 0.05, 2.8, 1e-4, 1.0)},
+      {"offset_scaled", Make(20, true, 1.2e-3, 5e-4, 0.02, 5.0, 1e-3, 0.8)},
+      {"no_bias_offset", Make(5, false, 8e-4, 2e-3, 0.1, 1.0, 5e-4, 1.5)},
+      {"one_neuron", Make(1, true, 0.0, 1e-3, 0.05, 2.8, 1e-4, 0.5)},
+  };
+}
+
+class SmnnTest : public ::testing::TestWithParam<Case> {
+ protected:
+  const SmnnParams& P() const { return GetParam().params; }
+  // Positions and velocities spread over a few input-normalization units.
+  double RandomX(std::mt19937_64& rng) const {
+    return P().input.position_offset + P().input.position_scale * std::uniform_real_distribution<double>(-2, 2)(rng);
+  }
+  double RandomV(std::mt19937_64& rng) const {
+    return P().input.velocity_scale * std::uniform_real_distribution<double>(-2, 2)(rng);
+  }
+};
+
+// (30) and its ẋ counterpart equal central differences of NNF, through the input
+// normalization (offset and scales), with and without the bias input.
+TEST_P(SmnnTest, AnalyticStiffnessAndDampingEqualFiniteDifferences) {
+  const Smnn net(P());
+  std::mt19937_64 rng(3);
+  const double hx = 1e-6 * P().input.position_scale, hv = 1e-6 * P().input.velocity_scale;
+  double worst = 0.0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const SmnnState s = net.Initial(seed);
+    for (int i = 0; i < 50; ++i) {
+      const double x = RandomX(rng), v = RandomV(rng);
+      const SmnnEval e = net.Evaluate(s, x, v);
+      const double kx = (net.Evaluate(s, x + hx, v).force - net.Evaluate(s, x - hx, v).force) / (2 * hx);
+      const double kv = (net.Evaluate(s, x, v + hv).force - net.Evaluate(s, x, v - hv).force) / (2 * hv);
+      // Scale: Σ|w2| bounds |NNF|, so Σ|w2|/scale bounds the derivatives' size.
+      const double sx = s.w2.cwiseAbs().sum() / P().input.position_scale;
+      const double sv = s.w2.cwiseAbs().sum() / P().input.velocity_scale;
+      worst = std::max({worst, std::abs(kx - e.stiffness) / sx, std::abs(kv - e.damping) / sv});
+      // Measured worst relative residual 2.0e-10 (rounding over h = 1e-6 units and the
+      // h² term); tolerance 2e-9, 10x.
+      ASSERT_NEAR(e.stiffness, kx, 2e-9 * sx) << "seed " << seed << " x=" << x << " v=" << v;
+      ASSERT_NEAR(e.damping, kv, 2e-9 * sv) << "seed " << seed << " x=" << x << " v=" << v;
+    }
+  }
+  RecordProperty("worst_relative_fd_residual", FormatNumber(worst));
+}
+
+// (9) from (8): NNF = Σ w2_i tanh(Σ_j w1_ij X_j), X the normalized input.
+TEST_P(SmnnTest, ForwardPassMatchesTheEquations) {
+  const Smnn net(P());
+  const SmnnState s = net.Initial(11);
+  const double x = P().input.position_offset + 0.7 * P().input.position_scale, v = -0.3 * P().input.velocity_scale;
+  const SmnnEval e = net.Evaluate(s, x, v);
+  ASSERT_EQ(e.input.size(), P().inputs());
+  EXPECT_NEAR(e.input(0), 0.7, 1e-12);
+  EXPECT_NEAR(e.input(1), -0.3, 1e-15);
+  if (P().input.bias) {
+    EXPECT_EQ(e.input(2), 1.0);
+  }
+  double force = 0.0;
+  for (int i = 0; i < P().neurons; ++i) {
+    double a = s.w1(i, 0) * 0.7 + s.w1(i, 1) * -0.3;
+    if (P().input.bias) a += s.w1(i, 2);
+    force += s.w2(i) * std::tanh(a);
+  }
+  EXPECT_NEAR(e.force, force, 1e-12);  // measured ≤ 1e-15 N; 1e-12 covers 64 neurons of rounding
+}
+
+// The sliding condition S·Ṡ < 0 (5): Learn at a fixed point drives |S| down, step by
+// step, until the boundary layer σ.
+TEST_P(SmnnTest, LearnReducesSlidingVariableAtAFixedPoint) {
+  const Smnn net(P());
+  std::mt19937_64 rng(17);
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    SmnnState s = net.Initial(seed);
+    const double x = RandomX(rng), v = RandomV(rng);
+    const double target = net.Evaluate(s, x, v).force + (seed % 2 ? 1.5 : -1.5);
+    double S = net.Evaluate(s, x, v).force - target;
+    const double S0 = std::abs(S);
+    int steps = 0;
+    while (std::abs(S) > 10.0 * P().sigma && steps < 2000000) {
+      const SmnnEval e = net.Evaluate(s, x, v);
+      EXPECT_EQ(net.Learn(s, e, target), S);  // Learn returns S of this instant (3)
+      const double next = net.Evaluate(s, x, v).force - target;
+      ASSERT_LT(S * (next - S), 0.0) << "S·ΔS ≥ 0 at step " << steps << ", S = " << S;
+      ASSERT_LT(std::abs(next), std::abs(S)) << "step " << steps;
+      S = next;
+      ++steps;
+    }
+    EXPECT_LE(std::abs(S), 10.0 * P().sigma) << "did not reach the boundary layer in " << steps << " steps";
+    EXPECT_LT(std::abs(S), S0);
+    EXPECT_EQ(s.updates, steps);
+    EXPECT_EQ(s.nonfinite_events, 0);
+  }
+}
+
+// ΔNNF of one Learn step, from (6)-(9): with a_i = W1_i·X, (6) gives Δa_i = −η w2_i
+// (the 1/XᵀX cancels XᵀX), (7) gives Δw2_i = −η τ_i/(T_HᵀT_H), so to first order
+//   ΔNNF = Σ Δw2_i τ_i + Σ w2_i f'(a_i) Δa_i = −η (1 + Σ w2_i² f'(a_i)),
+// η = α·law_dt·sign(S), sign(S) = S/(|S| + σ) (10), f' = 1 − τ².
+TEST_P(SmnnTest, OneLearnStepChangesNnfAsDerived) {
+  if (P().weight_bound > 0.0) GTEST_SKIP() << "projection changes the step";
+  std::mt19937_64 rng(23);
+  for (std::uint64_t seed : {4u, 5u, 6u, 7u}) {
+    const double x = RandomX(rng), v = RandomV(rng);
+    const double offset = seed % 2 ? 0.8 : -0.3;
+    double residual[2];
+    for (int halving = 0; halving < 2; ++halving) {
+      // A first-order statement in η: take η small (law_dt 1 µs, then 0.5 µs) so the
+      // remainder is small against ΔNNF for every structure, even one neuron with a
+      // small T_HᵀT_H (where Δw2 = −η/τ is large).
+      SmnnParams p = P();
+      p.law_dt = halving ? 5e-7 : 1e-6;
+      const Smnn net(p);
+      SmnnState s = net.Initial(seed);
+      const SmnnEval e = net.Evaluate(s, x, v);
+      const double target = e.force + offset;
+      const double S = e.force - target;
+      const double eta = p.alpha * p.law_dt * S / (std::abs(S) + p.sigma);
+      double gain = 1.0;
+      for (int i = 0; i < p.neurons; ++i) gain += s.w2(i) * s.w2(i) * (1.0 - e.hidden(i) * e.hidden(i));
+      const double predicted = -eta * gain;
+      net.Learn(s, e, target);
+      const double actual = net.Evaluate(s, x, v).force - e.force;
+      residual[halving] = std::abs(actual - predicted);
+      // Second-order remainder: measured ≤ 8.6e-4 of |ΔNNF| (one neuron); tolerance 1 %.
+      EXPECT_NEAR(actual, predicted, 1e-2 * std::abs(predicted)) << "seed " << seed << " law_dt " << p.law_dt;
+    }
+    // The remainder is second order: halving η quarters it (measured ratio ≈ 4.0).
+    EXPECT_GT(residual[0] / residual[1], 3.0) << "seed " << seed;
+    EXPECT_LT(residual[0] / residual[1], 5.0) << "seed " << seed;
+  }
+}
+
+void ExpectUnchanged(const SmnnState& before, const SmnnState& after) {
+  EXPECT_EQ(before.w1, after.w1);
+  EXPECT_EQ(before.w2, after.w2);
+  EXPECT_EQ(before.updates, after.updates);
+}
+
+TEST_P(SmnnTest, NonFiniteTargetsAndUpdatesAreRejected) {
+  const Smnn net(P());
+  SmnnState s = net.Initial(9);
+  const double x = P().input.position_offset + 0.5 * P().input.position_scale;
+  const SmnnEval e = net.Evaluate(s, x, 0.0);
+  long long events = 0;
+  for (const double target : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                              -std::numeric_limits<double>::infinity()}) {
+    const SmnnState before = s;
+    net.Learn(s, e, target);
+    ExpectUnchanged(before, s);
+    EXPECT_EQ(s.nonfinite_events, ++events) << target;
+  }
+  // A non-finite input (a broken sensor): the forward pass saturates, but (6) would
+  // write 0·∞ = NaN into W1. The update must be rejected.
+  const SmnnEval broken = net.Evaluate(s, std::numeric_limits<double>::infinity(), 0.0);
+  const SmnnState before = s;
+  net.Learn(s, broken, 1.0);
+  ExpectUnchanged(before, s);
+  EXPECT_EQ(s.nonfinite_events, ++events);
+  // A good update afterwards still works and counts.
+  net.Learn(s, e, e.force + 1.0);
+  EXPECT_EQ(s.updates, before.updates + 1);
+  EXPECT_TRUE(s.w1.allFinite() && s.w2.allFinite());
+}
+
+TEST_P(SmnnTest, SeedsDetermineTheInitialWeights) {
+  const Smnn net(P());
+  const SmnnState a = net.Initial(42), b = net.Initial(42), c = net.Initial(43);
+  ASSERT_EQ(a.w1.rows(), P().neurons);
+  ASSERT_EQ(a.w1.cols(), P().inputs());
+  ASSERT_EQ(a.w2.size(), P().neurons);
+  EXPECT_EQ(a.w1, b.w1);
+  EXPECT_EQ(a.w2, b.w2);
+  EXPECT_NE(a.w1, c.w1);
+  EXPECT_NE(a.w2, c.w2);
+  EXPECT_LE(a.w1.cwiseAbs().maxCoeff(), P().init_weight);
+  EXPECT_LE(a.w2.cwiseAbs().maxCoeff(), P().init_weight);
+  EXPECT_EQ(a.updates, 0);
+  EXPECT_EQ(a.nonfinite_events, 0);
+  // Learning from identical states is identical too.
+  SmnnState la = a, lb = b;
+  for (int i = 0; i < 100; ++i) {
+    const double x = P().input.position_offset + 1e-5 * i, v = 0.001 * i;
+    net.Learn(la, net.Evaluate(la, x, v), 2.0);
+    net.Learn(lb, net.Evaluate(lb, x, v), 2.0);
+  }
+  EXPECT_EQ(la.w1, lb.w1);
+  EXPECT_EQ(la.w2, lb.w2);
+}
+
+TEST_P(SmnnTest, WeightBoundProjectionHolds) {
+  SmnnParams p = P();
+  p.init_weight = 1.0;
+  p.weight_bound = 0.6;  // below the initial weights, so the projection must act
+  p.alpha = 50.0;
+  const Smnn net(p);
+  SmnnState s = net.Initial(5);
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> force(-20.0, 20.0);
+  for (int i = 0; i < 2000; ++i) {
+    const SmnnEval e = net.Evaluate(s, RandomX(rng), RandomV(rng));
+    net.Learn(s, e, force(rng));
+    for (int r = 0; r < p.neurons; ++r) ASSERT_LE(s.w1.row(r).norm(), p.weight_bound * (1 + 1e-12)) << i;
+    ASSERT_LE(s.w2.cwiseAbs().maxCoeff(), p.weight_bound) << i;
+  }
+  EXPECT_EQ(s.updates, 2000);
+}
+
+INSTANTIATE_TEST_SUITE_P(Params, SmnnTest, ::testing::ValuesIn(Cases()),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(Smnn, ValidationNamesThePath) {
+  auto expect = [](const SmnnParams& p, const std::string& path) {
+    try {
+      Smnn net(p);
+      ADD_FAILURE() << "accepted, expected an error at " << path;
+    } catch (const ParamError& e) {
+      EXPECT_EQ(e.path(), path) << e.what();
+    }
+  };
+  SmnnParams p;
+  p.neurons = 0;
+  expect(p, "estimator.smnn.neurons");
+  p = {};
+  p.neurons = kMaxNeurons + 1;
+  expect(p, "estimator.smnn.neurons");
+  p = {};
+  p.alpha = -1.0;
+  expect(p, "estimator.smnn.alpha");
+  p = {};
+  p.sigma = NAN;
+  expect(p, "estimator.smnn.sigma");
+  p = {};
+  p.law_dt = 0.0;
+  expect(p, "estimator.smnn.law_dt");
+  p = {};
+  p.input.position_scale = 0.0;
+  expect(p, "estimator.smnn.input.position_scale");
+  EXPECT_NO_THROW(Smnn(SmnnParams{}));
+}
+
+}  // namespace
+}  // namespace haptics
