@@ -1,1 +1,27 @@
-# haptic-server (issue 3)
+# haptic-server (issue 3): the real-time experiment server on Boost.Beast.
+find_package(Boost 1.81 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+
+# Everything but main: the route handlers are testable without sockets.
+add_library(haptics_server_lib STATIC
+  src/app.cpp
+  src/net.cpp
+  src/rt_loop.cpp
+  src/server_config.cpp
+  src/static_files.cpp
+)
+target_include_directories(haptics_server_lib PUBLIC src)
+target_include_directories(haptics_server_lib SYSTEM PUBLIC ${Boost_INCLUDE_DIRS})
+target_link_libraries(haptics_server_lib PUBLIC haptics_core spdlog::spdlog Threads::Threads)
+target_compile_definitions(haptics_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW BOOST_ASIO_NO_DEPRECATED)
+target_compile_options(haptics_server_lib PRIVATE ${HAPTICS_WARNINGS})
+
+add_executable(haptic-server src/main.cpp)
+target_link_libraries(haptic-server PRIVATE haptics_server_lib)
+target_compile_options(haptic-server PRIVATE ${HAPTICS_WARNINGS})
+
+# Load benchmark (bench/load.cpp): N experiments, one streaming client each.
+add_executable(haptic-load-bench bench/load.cpp)
+target_link_libraries(haptic-load-bench PRIVATE haptics_server_lib)
+target_compile_options(haptic-load-bench PRIVATE ${HAPTICS_WARNINGS})

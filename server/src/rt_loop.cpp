@@ -1,0 +1,257 @@
+#include "rt_loop.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
+#include <time.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+namespace haptics::server {
+namespace {
+
+template <class T>
+void AddRelaxed(std::atomic<T>& a, T v) noexcept {
+  a.store(a.load(std::memory_order_relaxed) + v, std::memory_order_relaxed);
+}
+template <class T>
+void MaxRelaxed(std::atomic<T>& a, T v) noexcept {
+  if (v > a.load(std::memory_order_relaxed)) a.store(v, std::memory_order_relaxed);
+}
+
+timespec ToTimespec(std::int64_t ns) {
+  timespec ts;
+  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
+  return ts;
+}
+
+}  // namespace
+
+std::int64_t MonotonicNs() noexcept {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+void StepTimeHistogram::AddFromRT(std::int64_t ns) noexcept {
+  const auto v = static_cast<std::uint64_t>(std::max<std::int64_t>(ns, 1));
+  const int msb = 63 - std::countl_zero(v);
+  const int sub = msb >= 2 ? static_cast<int>((v >> (msb - 2)) & 3) : 0;
+  const int b = std::min(kBuckets - 1, msb * 4 + sub);
+  AddRelaxed<std::uint64_t>(buckets_[static_cast<std::size_t>(b)], 1);
+  MaxRelaxed<std::int64_t>(max_, ns);
+}
+
+double StepTimeHistogram::Quantile(double q) const {
+  std::uint64_t total = 0;
+  for (const auto& b : buckets_) total += b.load(std::memory_order_relaxed);
+  if (total == 0) return 0;
+  const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(total)));
+  std::uint64_t seen = 0;
+  for (int i = 0; i < kBuckets; ++i) {
+    seen += buckets_[static_cast<std::size_t>(i)].load(std::memory_order_relaxed);
+    if (seen >= std::max<std::uint64_t>(rank, 1)) {
+      const int msb = i / 4, sub = i % 4;
+      // Upper edge of the bucket: (4 + sub + 1) / 4 · 2^msb.
+      return std::ldexp((4.0 + sub + 1.0) / 4.0, msb);
+    }
+  }
+  return static_cast<double>(max());
+}
+
+void StepTimeHistogram::Clear() {
+  for (auto& b : buckets_) b.store(0);
+  max_.store(0);
+}
+
+RtLoop::RtLoop(const RtOptions& options)
+    : options_(options),
+      commands_(options.command_queue),
+      returned_(options.command_queue + options.max_slots),
+      slots_(new Slot*[options.max_slots]()) {}
+
+RtLoop::~RtLoop() { Stop(); }
+
+void RtLoop::Start() {
+  thread_ = std::thread([this] {
+    // Setup, before the loop: the only place this thread may fail or allocate.
+    // MCL_FUTURE under a small RLIMIT_MEMLOCK would make later allocations fail, so
+    // lock memory only where the limit allows it (root, CAP_IPC_LOCK, raised limit).
+    rlimit lim{};
+    const bool roomy = getrlimit(RLIMIT_MEMLOCK, &lim) == 0 &&
+                       (lim.rlim_cur == RLIM_INFINITY || lim.rlim_cur >= (rlim_t{1} << 30));
+    if (options_.lock_memory && (roomy || geteuid() == 0)) mlock_ok_ = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    if (options_.sched_fifo) {
+      sched_param sp{};
+      sp.sched_priority = options_.priority;
+      fifo_ok_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+    }
+    pthread_setname_np(pthread_self(), "haptics-rt");
+    ready_.store(true, std::memory_order_release);
+    RunFromRT();
+  });
+  while (!ready_.load(std::memory_order_acquire)) std::this_thread::yield();
+}
+
+void RtLoop::Stop() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+bool RtLoop::PushFromNonRT(const Command& c) { return commands_.push(c); }
+bool RtLoop::PopReturnedFromNonRT(Command& c) { return returned_.pop(c); }
+
+void RtLoop::ApplyFromRT(Command& c) noexcept {
+  Slot* s = c.slot;
+  using T = Command::Type;
+  switch (c.type) {
+    case T::kAdd:
+      if (slot_count_ < options_.max_slots) slots_[slot_count_++] = s;
+      s->rt_last_ns = MonotonicNs();
+      s->rt_window_start_ns = s->rt_last_ns;
+      break;
+    case T::kRemove:
+      for (std::size_t i = 0; i < slot_count_; ++i) {
+        if (slots_[i] == s) {
+          slots_[i] = slots_[--slot_count_];
+          break;
+        }
+      }
+      returned_.push(c);
+      break;
+    case T::kStart:
+      if (!s->rt_running) {
+        s->rt_running = true;
+        s->rt_due = 0;
+        s->rt_last_ns = MonotonicNs();
+        s->rt_window_start_ns = s->rt_last_ns;
+        s->rt_window_steps = 0;
+      }
+      s->running.store(true, std::memory_order_relaxed);
+      break;
+    case T::kPause:
+      s->rt_running = false;
+      s->running.store(false, std::memory_order_relaxed);
+      break;
+    case T::kReset:
+      s->exp->Reset();
+      s->rt_due = 0;
+      s->sim_time.store(0, std::memory_order_relaxed);
+      AddRelaxed<long long>(s->reset_count, 1);
+      break;
+    case T::kSetSpeed:
+      s->rt_speed = c.value;
+      s->rt_fast = c.fast;
+      break;
+    case T::kSetLiveForce:
+      s->exp->SetLiveForce(c.value);
+      break;
+    case T::kSetEnvironment:
+      // Copies a shared_ptr (atomic increment); the previous environment stays alive
+      // in the holder until the control side destroys it.
+      s->exp->SetEnvironment(c.environment->next);
+      returned_.push(c);
+      break;
+    case T::kSwapOperator:
+      s->exp->SwapOperator(c.op->params);
+      returned_.push(c);
+      break;
+    case T::kReplaceExperiment:
+      std::swap(s->exp, c.experiment);
+      s->rt_due = 0;
+      s->sim_time.store(0, std::memory_order_relaxed);
+      AddRelaxed<long long>(s->reset_count, 1);
+      returned_.push(c);
+      break;
+  }
+}
+
+void RtLoop::StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) noexcept {
+  SlotStats& st = s.stats;
+  const double T = s.exp->config().sample_time;
+  const std::int64_t elapsed = now - s.rt_last_ns;
+  s.rt_last_ns = now;
+  long long steps;
+  if (s.rt_fast) {
+    steps = -1;  // until the budget is spent
+  } else {
+    s.rt_due += static_cast<double>(elapsed) * 1e-9 * s.rt_speed / T;
+    const double bound = std::max(1.0, std::ceil(static_cast<double>(options_.catchup_ticks * options_.tick_ns) *
+                                                 1e-9 * s.rt_speed / T));
+    MaxRelaxed(st.max_lag_s, s.rt_due * T);
+    if (s.rt_due > bound) {
+      AddRelaxed<long long>(st.overruns, 1);
+      AddRelaxed<long long>(st.skipped_steps, static_cast<long long>(s.rt_due - bound));
+      s.rt_due = bound;
+    }
+    steps = static_cast<long long>(s.rt_due);
+    s.rt_due -= static_cast<double>(steps);
+  }
+  std::int64_t t0 = now;
+  long long done = 0;
+  while (steps < 0 ? t0 < budget_end : done < steps) {
+    const TelemetryRecord& r = s.exp->Step();
+    const std::int64_t t1 = MonotonicNs();
+    st.step_ns.AddFromRT(t1 - t0);
+    if (!s.ring.push(RtRecord{r, t1})) AddRelaxed<long long>(st.ring_drops, 1);
+    t0 = t1;
+    ++done;
+  }
+  AddRelaxed<long long>(st.steps, done);
+  AddRelaxed<std::int64_t>(st.running_wall_ns, elapsed);
+  AddRelaxed<std::int64_t>(st.running_sim_ns, static_cast<std::int64_t>(static_cast<double>(done) * T * 1e9));
+  s.sim_time.store(s.exp->time(), std::memory_order_relaxed);
+  // Sim/wall ratio over a window of about one second.
+  s.rt_window_steps += done;
+  const std::int64_t window = now - s.rt_window_start_ns;
+  if (window >= 1'000'000'000) {
+    st.recent_ratio.store(static_cast<double>(s.rt_window_steps) * T / (static_cast<double>(window) * 1e-9),
+                          std::memory_order_relaxed);
+    s.rt_window_steps = 0;
+    s.rt_window_start_ns = now;
+  }
+}
+
+void RtLoop::RunFromRT() {
+  const std::int64_t tick = options_.tick_ns;
+  std::int64_t deadline = MonotonicNs();
+  while (!stop_.load(std::memory_order_relaxed)) {
+    const std::int64_t start = MonotonicNs();
+    MaxRelaxed<std::int64_t>(stats_.max_lag_ns, start - deadline);
+    // 1. Commands, at a step boundary; only while the return queue has room.
+    Command c;
+    for (int i = 0; i < 256 && returned_.write_available() > 0 && commands_.pop(c); ++i) ApplyFromRT(c);
+    stats_.slots.store(static_cast<int>(slot_count_), std::memory_order_relaxed);
+    // 2. Steps owed by each running experiment; fast ones share a budget.
+    std::size_t fast = 0;
+    for (std::size_t i = 0; i < slot_count_; ++i) fast += slots_[i]->rt_running && slots_[i]->rt_fast;
+    for (std::size_t i = 0; i < slot_count_; ++i) {
+      Slot& s = *slots_[i];
+      if (!s.rt_running) continue;
+      const std::int64_t now = MonotonicNs();
+      const auto budget =
+          static_cast<std::int64_t>(options_.fast_budget * static_cast<double>(tick) / static_cast<double>(fast ? fast : 1));
+      StepSlotFromRT(s, now, now + budget);
+    }
+    // 3. Next absolute deadline; if we are too far behind, skip ahead and count it.
+    const std::int64_t end = MonotonicNs();
+    stats_.last_tick_work_ns.store(end - start, std::memory_order_relaxed);
+    MaxRelaxed<std::int64_t>(stats_.max_tick_work_ns, end - start);
+    AddRelaxed<long long>(stats_.ticks, 1);
+    deadline += tick;
+    if (end - deadline > options_.catchup_ticks * tick) {
+      AddRelaxed<long long>(stats_.overruns, 1);
+      deadline = end;
+    }
+    const timespec ts = ToTimespec(deadline);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+  }
+}
+
+}  // namespace haptics::server

@@ -1,0 +1,178 @@
+// The real-time thread: one thread steps every running experiment.
+//
+// Pacing: ticks at absolute deadlines on CLOCK_MONOTONIC (clock_nanosleep with
+// TIMER_ABSTIME), next = previous + tick. At each tick every running experiment is
+// owed  wall_elapsed · speed / T  steps; it runs them, up to a catch-up bound of
+// `catchup_ticks` ticks' worth. Anything beyond the bound is skipped (simulated time
+// falls behind the wall clock) and counted as an overrun: the statistics say so,
+// the loop never silently stretches time. If the whole loop is late by more than the
+// bound, the deadline skips ahead to now and a loop overrun is counted.
+//
+// Threads (ros2_control naming): methods ending in FromRT are called only by the
+// real-time thread; methods ending in FromNonRT only by control threads, serialized
+// by the caller (one logical producer). The real-time thread never allocates,
+// locks, logs, parses JSON or blocks (except clock_nanosleep between ticks).
+//
+// Ownership: control threads build every object (Slot, Experiment, environment,
+// operator) and hand raw pointers over through the command queue; the real-time
+// thread hands replaced objects back through the return queue, and control threads
+// destroy them. So no destructor ever runs on the real-time thread.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <boost/lockfree/spsc_queue.hpp>
+#include <cstdint>
+#include <memory>
+#include <thread>
+
+#include "haptics/experiment.h"
+
+namespace haptics::server {
+
+//! CLOCK_MONOTONIC in nanoseconds.
+std::int64_t MonotonicNs() noexcept;
+
+//! One telemetry record as it leaves the real-time thread.
+struct RtRecord {
+  TelemetryRecord r;
+  std::int64_t mono_ns = 0;  //!< CLOCK_MONOTONIC when the step ran [ns]
+};
+
+//! Histogram of step compute times: 4 buckets per octave (≈19 % resolution).
+//! Single writer (the real-time thread), any number of readers.
+class StepTimeHistogram {
+ public:
+  static constexpr int kBuckets = 4 * 40;
+  void AddFromRT(std::int64_t ns) noexcept;
+  //! Quantile q in [0, 1] [ns] (bucket upper edge), 0 when empty.
+  double Quantile(double q) const;
+  std::int64_t max() const { return max_.load(std::memory_order_relaxed); }
+  void Clear();  //!< only while the experiment is not in the loop
+
+ private:
+  std::array<std::atomic<std::uint64_t>, kBuckets> buckets_{};
+  std::atomic<std::int64_t> max_{0};
+};
+
+//! Per-experiment loop statistics: written by the real-time thread, read by anyone.
+struct SlotStats {
+  std::atomic<long long> steps{0};            //!< steps since creation
+  std::atomic<long long> overruns{0};         //!< ticks whose owed steps exceeded the catch-up bound
+  std::atomic<long long> skipped_steps{0};    //!< steps never run because of overruns
+  std::atomic<long long> ring_drops{0};       //!< records lost because the telemetry ring was full
+  std::atomic<double> max_lag_s{0};           //!< largest backlog of owed steps seen [s of sim time]
+  std::atomic<std::int64_t> running_wall_ns{0};  //!< wall time spent running [ns]
+  std::atomic<std::int64_t> running_sim_ns{0};   //!< simulated time advanced while running [ns]
+  std::atomic<double> recent_ratio{0};        //!< sim/wall over the last second of running
+  StepTimeHistogram step_ns;
+};
+
+//! An experiment in the loop. Built by control threads; fields marked RT are touched
+//! only by the real-time thread once the slot has been added.
+struct Slot {
+  Slot(std::unique_ptr<Experiment> experiment, std::size_t ring_records)
+      : exp(experiment.release()), sample_time(exp->config().sample_time), ring(ring_records) {}
+  ~Slot() { delete exp; }
+  Slot(const Slot&) = delete;
+  Slot& operator=(const Slot&) = delete;
+
+  Experiment* exp;  //!< owned; swapped by kReplaceExperiment (the old one comes back)
+  const double sample_time;  //!< T [s], for readers (exp belongs to the real-time thread)
+  boost::lockfree::spsc_queue<RtRecord> ring;  //!< RT → publisher, full rate
+  SlotStats stats;
+  std::atomic<bool> running{false};     //!< mirror of the RT state for readers
+  std::atomic<double> sim_time{0};      //!< mirror of exp->time() for readers [s]
+  std::atomic<long long> reset_count{0};
+
+  // RT-only state.
+  bool rt_running = false;
+  bool rt_fast = false;
+  double rt_speed = 1.0;
+  double rt_due = 0;             //!< steps owed [-]
+  std::int64_t rt_last_ns = 0;   //!< wall time of the last accounting [ns]
+  std::int64_t rt_window_start_ns = 0;
+  long long rt_window_steps = 0;
+};
+
+//! A command applied by the real-time thread at a step boundary. Plain data: pointers
+//! to objects built by the control side.
+struct Command {
+  enum class Type : std::uint8_t {
+    kAdd, kRemove, kStart, kPause, kReset, kSetSpeed, kSetLiveForce,
+    kSetEnvironment, kSwapOperator, kReplaceExperiment
+  };
+  //! Holders for replaced objects: filled by control, returned by RT, destroyed by control.
+  struct EnvironmentSwap { EnvironmentPtr next, previous; };
+  struct OperatorSwap { OperatorParams params; };
+
+  Type type = Type::kStart;
+  Slot* slot = nullptr;
+  double value = 0;                  //!< speed [×] or live force [N]
+  bool fast = false;                 //!< kSetSpeed: as fast as possible
+  EnvironmentSwap* environment = nullptr;
+  OperatorSwap* op = nullptr;
+  Experiment* experiment = nullptr;  //!< kReplaceExperiment: in: new one, back: old one
+};
+
+struct RtOptions {
+  std::int64_t tick_ns = 1'000'000;  //!< loop period [ns]
+  int catchup_ticks = 10;            //!< owed steps beyond this many ticks are skipped
+  double fast_budget = 0.5;          //!< share of a tick fast experiments may use [-]
+  bool sched_fifo = true;
+  int priority = 80;
+  bool lock_memory = true;
+  std::size_t command_queue = 4096;
+  std::size_t max_slots = 64;
+};
+
+//! Loop-level statistics.
+struct LoopStats {
+  std::atomic<long long> ticks{0};
+  std::atomic<long long> overruns{0};      //!< ticks whose deadline was missed beyond the bound
+  std::atomic<std::int64_t> max_lag_ns{0};  //!< worst wake-up lateness [ns]
+  std::atomic<std::int64_t> last_tick_work_ns{0};
+  std::atomic<std::int64_t> max_tick_work_ns{0};
+  std::atomic<int> slots{0};
+};
+
+class RtLoop {
+ public:
+  explicit RtLoop(const RtOptions& options);
+  ~RtLoop();
+
+  //! Starts the thread; returns once it has tried SCHED_FIFO and mlockall.
+  void Start();
+  //! Stops and joins the thread (idempotent).
+  void Stop();
+
+  //! Queues a command; false if the queue is full (nothing was sent).
+  bool PushFromNonRT(const Command& c);
+  //! Free places in the command queue (call from the producer side).
+  std::size_t CommandRoomFromNonRT() const { return commands_.write_available(); }
+  //! Takes one returned command (with the objects to destroy); false if none.
+  bool PopReturnedFromNonRT(Command& c);
+
+  const LoopStats& stats() const { return stats_; }
+  bool sched_fifo_granted() const { return fifo_ok_; }
+  bool memory_locked() const { return mlock_ok_; }
+  const RtOptions& options() const { return options_; }
+
+ private:
+  void RunFromRT();
+  void ApplyFromRT(Command& c) noexcept;
+  void StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) noexcept;
+
+  RtOptions options_;
+  boost::lockfree::spsc_queue<Command> commands_;
+  boost::lockfree::spsc_queue<Command> returned_;
+  std::unique_ptr<Slot*[]> slots_;  //!< RT-only array of active slots
+  std::size_t slot_count_ = 0;
+  LoopStats stats_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> ready_{false};
+  bool fifo_ok_ = false, mlock_ok_ = false;
+  std::thread thread_;
+};
+
+}  // namespace haptics::server

@@ -1,0 +1,63 @@
+// Server settings (config/server.json), validated on load; command-line overrides
+// are applied by main before validation.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace haptics::server {
+
+struct Limits {
+  int max_experiments = 40;              //!< live experiments, `default` included
+  std::size_t body_bytes = 64 * 1024;    //!< request body limit [bytes]
+  std::size_t upload_bytes = 4 << 20;    //!< body limit of uploads (model PUT, experiment POST) [bytes]
+  std::size_t header_bytes = 8 * 1024;   //!< request header limit [bytes]
+  int connections = 256;                 //!< open HTTP + WebSocket connections
+  double read_timeout_s = 30;            //!< every HTTP read [s]
+  std::size_t ws_message_bytes = 4096;   //!< largest client WebSocket message [bytes]
+  int ws_queue_frames = 32;              //!< per-client send queue; the oldest telemetry is dropped
+  double ws_idle_timeout_s = 30;         //!< WebSocket idle (ping unanswered) timeout [s]
+  int max_jobs = 2;                      //!< memorize jobs running at once
+};
+
+struct RealtimeSettings {
+  int tick_us = 1000;          //!< loop period [µs]
+  int catchup_ticks = 10;      //!< catch-up bound [ticks]
+  bool sched_fifo = true;
+  int priority = 80;
+  bool lock_memory = true;
+  int ring_records = 8192;     //!< telemetry ring per experiment [records]
+  int command_queue = 4096;    //!< command queue [commands]
+};
+
+struct TelemetrySettings {
+  double sample_hz = 1000;  //!< default rows per simulated second sent to clients [Hz]
+  double frame_hz = 30;     //!< default frames per wall-clock second [Hz]
+  double status_hz = 1;     //!< status frames per second [Hz]
+};
+
+struct RecordingSettings {
+  bool enabled = true;
+  double sample_hz = 1000;  //!< rows per simulated second [Hz]
+  long long max_rows = 30000;
+  std::string dir = "recordings";  //!< where recordings are flushed on shutdown; "" = nowhere
+};
+
+struct ServerConfig {
+  std::string bind = "127.0.0.1";
+  int port = 8080;
+  std::string web_root = "web";
+  std::string token;                        //!< empty: no authentication
+  std::vector<std::string> allowed_origins;  //!< WebSocket Origin allowlist ("*" = any); same origin always allowed
+  Limits limits;
+  RealtimeSettings realtime;
+  TelemetrySettings telemetry;
+  RecordingSettings recording;
+};
+
+//! Parses and validates; throws haptics::ParamError naming the JSON path.
+ServerConfig LoadServerConfig(const nlohmann::json& j);
+
+}  // namespace haptics::server
