@@ -1,6 +1,7 @@
 #include "haptics/config.h"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "haptics/check.h"
@@ -42,7 +43,11 @@ class ObjectReader {
   void Integer(std::string_view key, Int& out, long long lo, long long hi) {
     if (!Has(key)) return;
     const json& v = j_.at(std::string(key));
-    if (!v.is_number_integer() && !(v.is_number_float() && v.get<double>() == static_cast<long long>(v.get<double>()))) {
+    // A float counts when it is integral; the range check comes first, since casting
+    // an out-of-range double (1e30) to long long is undefined behaviour.
+    const bool integral_float = v.is_number_float() && std::abs(v.get<double>()) < 0x1p62 &&
+                                v.get<double>() == std::trunc(v.get<double>());
+    if (!v.is_number_integer() && !integral_float) {
       throw ParamError(At(key), "expected an integer, got " + (v.is_number() ? v.dump() : TypeName(v)));
     }
     const long long value = v.is_number_unsigned() ? static_cast<long long>(std::min<unsigned long long>(
@@ -410,7 +415,8 @@ void SetByPath(json& j, std::string_view dotted_path, std::string_view text) {
 json ParseJson(std::string_view text, std::string_view what) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range 406 for a number that overflows a double (1e400).
     throw ParamError(std::string(what), std::string("malformed JSON: ") + e.what());
   }
 }
