@@ -1,1 +1,167 @@
+// The full haptic loop: determinism, reset, bilateral transparency in settled contact,
+// RFOB tracking, environment swap, live operator force.
+#include "haptics/experiment.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "haptics/check.h"
+#include "haptics/config.h"
+
+namespace haptics {
+namespace {
+
+ExperimentConfig Defaults() { return LoadExperimentConfig(nlohmann::json::object()); }
+
+std::vector<TelemetryValues> RunSteps(Experiment& e, int steps) {
+  std::vector<TelemetryValues> out;
+  out.reserve(steps);
+  for (int i = 0; i < steps; ++i) out.push_back(ToValues(e.Step()));
+  return out;
+}
+
+void ExpectBitwiseEqual(const std::vector<TelemetryValues>& a, const std::vector<TelemetryValues>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (std::size_t f = 0; f < kTelemetryFields.size(); ++f) {
+      ASSERT_EQ(std::memcmp(&a[i][f], &b[i][f], sizeof(double)), 0)
+          << "step " << i << " field " << kTelemetryFields[f] << ": " << a[i][f] << " vs " << b[i][f];
+    }
+  }
+}
+
+TEST(Experiment, TwoRunsAreBitwiseEqual) {
+  Experiment a(Defaults()), b(Defaults());
+  const auto ra = RunSteps(a, 5000), rb = RunSteps(b, 5000);
+  ExpectBitwiseEqual(ra, rb);
+  EXPECT_EQ(a.state().smnn.w1, b.state().smnn.w1);
+  EXPECT_GT(ra.back()[TelemetryFieldIndex("x_m")], 0.0);  // it moved
+}
+
+TEST(Experiment, ResetReproducesTheRun) {
+  Experiment e(Defaults());
+  const auto first = RunSteps(e, 5000);
+  e.Reset();
+  EXPECT_EQ(e.time(), 0.0);
+  EXPECT_EQ(e.state().step, 0);
+  ExpectBitwiseEqual(first, RunSteps(e, 5000));
+}
+
+TEST(Experiment, SeedChangesOnlyTheNetwork) {
+  ExperimentConfig c2 = Defaults();
+  c2.seed = 2;
+  Experiment a(Defaults()), b(c2);
+  const auto ra = RunSteps(a, 200), rb = RunSteps(b, 200);
+  const int f_nn = TelemetryFieldIndex("f_nn"), x_s = TelemetryFieldIndex("x_s");
+  EXPECT_NE(ra[0][f_nn], rb[0][f_nn]);
+  // The estimator runs beside the loop: the plant does not depend on the seed.
+  for (std::size_t i = 0; i < ra.size(); ++i) EXPECT_EQ(ra[i][x_s], rb[i][x_s]);
+}
+
+TEST(Experiment, TimeAndTelemetryTime) {
+  Experiment e(Defaults());
+  const TelemetryRecord r0 = e.Step();
+  EXPECT_EQ(r0.t, 0.0);
+  EXPECT_EQ(r0.f_h, 0.0);  // the paper's sinusoid starts at 0 N
+  for (int i = 0; i < 9; ++i) e.Step();
+  EXPECT_DOUBLE_EQ(e.time(), 10 * 1e-4);
+  EXPECT_DOUBLE_EQ(e.state().last.t, 9 * 1e-4);
+}
+
+// Table I gains, the paper's sinusoid, the gel: in settled contact (t ≥ 0.5 s, 0.1 s
+// into a contact) the slave follows the master and the forces balance.
+TEST(Experiment, TransparentInSettledContactWithDefaultGel) {
+  Experiment e(Defaults());
+  double contact_start = -1.0, max_dx = 0.0, max_df = 0.0, max_rfob_s = 0.0, max_rfob_m = 0.0, peak = 0.0;
+  long long settled = 0;
+  for (int i = 0; i < 30000; ++i) {  // 3 s: two pushes of the 1.33 s sinusoid
+    const TelemetryRecord& r = e.Step();
+    if (r.p <= 0.0) {
+      contact_start = -1.0;
+      continue;
+    }
+    if (contact_start < 0.0) contact_start = r.t;
+    if (r.t < 0.5 || r.t - contact_start < 0.1) continue;
+    ++settled;
+    peak = std::max(peak, r.f_e);
+    max_dx = std::max(max_dx, std::abs(r.x_m - r.x_s));
+    max_df = std::max(max_df, std::abs(r.f_h - r.f_e));
+    max_rfob_s = std::max(max_rfob_s, std::abs(r.fhat_s - r.f_e));
+    max_rfob_m = std::max(max_rfob_m, std::abs(r.fhat_m + r.f_h));
+  }
+  ASSERT_GT(settled, 5000);
+  EXPECT_GT(peak, 5.0);  // really pressed
+  // The bounds: 0.1 mm and 0.1 N (measured: 2.3e-5 m and 0.033 N).
+  EXPECT_LT(max_dx, 1e-4);
+  EXPECT_LT(max_df, 0.1);
+  // RFOBs: slave ≈ +Fe, master ≈ −Fh. Measured worst 0.026 N and 0.027 N (the
+  // filter's lag on a changing force); tolerances 10x.
+  EXPECT_LT(max_rfob_s, 0.26);
+  EXPECT_LT(max_rfob_m, 0.27);
+}
+
+TEST(Experiment, SetEnvironmentChangesTheTruth) {
+  Experiment e(Defaults());
+  // Press into the gel until there is contact.
+  int i = 0;
+  while (e.Step().p < 2e-4 && i < 20000) ++i;
+  ASSERT_LT(i, 20000) << "never pressed 0.2 mm into the gel";
+  EXPECT_DOUBLE_EQ(e.state().last.k_true, 6000.0 + 3e4 * e.state().last.v_s);  // gel: k + λ ṗ at n = 1
+  e.SetEnvironment(MakePreset("sponge", kDefaultSurface));
+  for (int k = 0; k < 50; ++k) {
+    const TelemetryRecord& r = e.Step();
+    if (r.p > 0.0) {
+      EXPECT_NEAR(r.k_true, 2000.0 + 8e6 * r.p, 1e-8);  // sponge's k(p)
+      EXPECT_NEAR(r.f_e, 2000.0 * r.p + 4e6 * r.p * r.p + 20.0 * r.v_s, 1e-12);
+    }
+  }
+  e.SetEnvironment(nullptr);  // ignored
+  EXPECT_NO_THROW(e.Step());
+}
+
+TEST(Experiment, LiveProfileFollowsSetLiveForce) {
+  ExperimentConfig c = Defaults();
+  c.operator_input.profile = LiveProfile{.initial = 1.5};
+  Experiment e(c);
+  EXPECT_EQ(e.Step().f_h, 1.5);  // at rest: no hand damping force yet
+  e.SetLiveForce(4.0);
+  const TelemetryRecord& r = e.Step();
+  EXPECT_DOUBLE_EQ(r.f_h, 4.0 - c.operator_input.hand.damping * r.v_m - c.operator_input.hand.stiffness * r.x_m);
+  e.SetLiveForce(-2.0);
+  const TelemetryRecord& r2 = e.Step();
+  EXPECT_DOUBLE_EQ(r2.f_h, -2.0 - c.operator_input.hand.damping * r2.v_m - c.operator_input.hand.stiffness * r2.x_m);
+  e.Reset();  // back to the profile's initial value
+  EXPECT_EQ(e.Step().f_h, 1.5);
+}
+
+TEST(Experiment, SetOperatorValidatesAndApplies) {
+  Experiment e(Defaults());
+  OperatorParams op;
+  op.profile = StepProfile{.level = 3.0, .at = 0.0};
+  op.hand.damping = 0.0;
+  e.SetOperator(op);
+  EXPECT_EQ(e.Step().f_h, 3.0);
+  op.hand.damping = -1.0;
+  EXPECT_THROW(e.SetOperator(op), ParamError);
+  EXPECT_EQ(e.Step().f_h, 3.0);  // unchanged after the rejected call
+}
+
+TEST(Experiment, RejectsInvalidConfig) {
+  ExperimentConfig c = Defaults();
+  c.environment = nullptr;
+  EXPECT_THROW(Experiment{c}, ParamError);
+  c = Defaults();
+  c.controller.kp = -1;
+  try {
+    Experiment rejected(c);
+    FAIL();
+  } catch (const ParamError& error) {
+    EXPECT_EQ(error.path(), "controller.kp");
+  }
+}
+
+}  // namespace
+}  // namespace haptics
