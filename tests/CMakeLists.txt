@@ -23,3 +23,6 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_
 
 # Server API, stream and shutdown tests (tests/server/).
 add_subdirectory(server)
+
+# Browser tests of the dashboard (tests/web/).
+add_subdirectory(web)

@@ -1,0 +1,1 @@
+# browser tests (issue 4)
