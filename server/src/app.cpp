@@ -45,7 +45,7 @@ struct App::Entry {
   std::string id;
   json config;                     //!< the configuration it was built from
   std::shared_ptr<Slot> slot;
-  bool running = false;
+  std::atomic<bool> running{false};  //!< as commanded (the loop applies it at its next tick)
   std::atomic<double> speed{1};
   std::atomic<bool> fast{false};
   std::shared_ptr<Recording> rec = std::make_shared<Recording>();
@@ -983,7 +983,7 @@ json App::StatusJson(const Entry& e) const {
   const double speed = e.speed.load();
   return {{"type", "status"},
           {"experiment", e.id},
-          {"state", s.running.load() ? "running" : "paused"},
+          {"state", e.running.load() ? "running" : "paused"},
           {"t", s.sim_time.load()},
           {"speed", speed},
           {"fast", e.fast.load()},
@@ -1118,6 +1118,33 @@ void App::CountStatus(int status) {
 // ---------------------------------------------------------------------------
 // Routing.
 
+namespace {
+
+// JSON has no NaN or infinity, but a number literal can overflow a double (1e999).
+// Such a literal becomes a string naming it, so that validation answers 422 naming
+// the field ("expected a number") instead of a generic 400.
+bool ParseBody(const std::string& text, json& out) {
+  std::string body = text;
+  for (int attempt = 0; attempt < 16; ++attempt) {
+    try {
+      out = json::parse(body);
+      return true;
+    } catch (const json::out_of_range& e) {
+      static const std::regex lit("number overflow parsing '([^']*)'");
+      std::cmatch m;
+      if (e.id != 406 || !std::regex_search(e.what(), m, lit)) return false;
+      const std::size_t at = body.find(m[1].str());
+      if (at == std::string::npos) return false;
+      body.replace(at, m[1].length(), "\"non-finite number " + m[1].str() + "\"");
+    } catch (const json::exception&) {
+      return false;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 HttpResponse App::Handle(const HttpRequest& req) {
   const std::string& target = req.target;
   const std::size_t qpos = target.find('?');
@@ -1155,8 +1182,7 @@ HttpResponse App::Handle(const HttpRequest& req) {
   Ctx ctx{req, path, qpos == std::string::npos ? std::map<std::string, std::string>{} : ParseQuery(target.substr(qpos + 1)),
           id, json::object()};
   if (route->body && !req.body.empty()) {
-    ctx.body = json::parse(req.body, nullptr, /*allow_exceptions=*/false);
-    if (ctx.body.is_discarded()) return Problem(400, "malformed-json", "the request body is not valid JSON");
+    if (!ParseBody(req.body, ctx.body)) return Problem(400, "malformed-json", "the request body is not valid JSON");
     if (!ctx.body.is_object()) return Problem(422, "validation", "the request body must be a JSON object", "(body)");
   }
   try {

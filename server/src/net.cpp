@@ -58,6 +58,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
     t.keep_alive_pings = true;
     ws_.set_option(t);
     ws_.read_message_max(L.ws_message_bytes);
+    ws_.auto_fragment(false);  // one frame per message; permessage-deflate stays off (default)
     ws_.set_option(websocket::stream_base::decorator(
         [](websocket::response_type& res) { res.set(http::field::server, "haptic-server"); }));
     beast::get_lowest_layer(ws_).expires_never();
@@ -202,6 +203,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   void OnHeader(beast::error_code ec, std::size_t) {
+    if (ec == http::error::body_limit) return Error(Problem(413, "too-large", "the body is too large"));
     if (ec) return Fail(ec);
     const auto& req = parser_->get();
     const std::size_t limit = app_.BodyLimit(std::string(req.method_string()), std::string(req.target()));

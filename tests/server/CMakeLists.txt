@@ -1,1 +1,14 @@
-# server tests (issue 3)
+# server tests (issue 3): pure route/path/config tests without sockets (GoogleTest), and
+# API tests that start the real haptic-server on an ephemeral loopback port (python3
+# standard library only; each test is bounded in time and stops the server itself).
+add_executable(server_tests server_unit_test.cpp)
+target_link_libraries(server_tests PRIVATE haptics_server_lib GTest::gtest GTest::gtest_main)
+target_compile_options(server_tests PRIVATE ${HAPTICS_WARNINGS})
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
+
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+foreach(t api stream slow traversal sigterm)
+  add_test(NAME server_${t}
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_test.py $<TARGET_FILE:haptic-server> ${t})
+  set_tests_properties(server_${t} PROPERTIES TIMEOUT 180 LABELS server)
+endforeach()

@@ -1,0 +1,126 @@
+// Server pieces without sockets: path normalization, route table vs OpenAPI, handlers.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <unistd.h>
+
+#include "app.h"
+#include "haptics/check.h"
+#include "static_files.h"
+
+namespace haptics::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(StaticFiles, PercentDecode) {
+  EXPECT_EQ(PercentDecode("/a%20b", true), "/a b");
+  EXPECT_FALSE(PercentDecode("/a%2fb", true));
+  EXPECT_FALSE(PercentDecode("/a%00", true));
+  EXPECT_FALSE(PercentDecode("/a%", true));
+  EXPECT_FALSE(PercentDecode("/a%zz", true));
+  EXPECT_EQ(PercentDecode("a%2Fb", false), "a/b");
+}
+
+TEST(StaticFiles, NeverOutsideRoot) {
+  const fs::path tmp = fs::temp_directory_path() / ("haptics_static_" + std::to_string(::getpid()));
+  fs::create_directories(tmp / "web" / "sub");
+  std::ofstream(tmp / "web" / "index.html") << "x";
+  std::ofstream(tmp / "web" / "sub" / "a.js") << "x";
+  std::ofstream(tmp / "secret") << "x";
+  const fs::path root = tmp / "web";
+  EXPECT_EQ(ResolveStaticPath(root, "/"), fs::canonical(root / "index.html"));
+  EXPECT_EQ(ResolveStaticPath(root, "/sub/a.js"), fs::canonical(root / "sub" / "a.js"));
+  EXPECT_EQ(ResolveStaticPath(root, "/sub/./a.js"), fs::canonical(root / "sub" / "a.js"));
+  for (const char* bad : {"/../secret", "/sub/../../secret", "/%2e%2e/secret", "/..%2fsecret", "/..\\secret",
+                          "/%5c..%5csecret", "/index.html%00", "/.hidden", "relative", "", "/sub/..", "/nope"}) {
+    EXPECT_FALSE(ResolveStaticPath(root, bad)) << bad;
+  }
+  EXPECT_EQ(MimeType("a.html"), "text/html; charset=utf-8");
+  EXPECT_EQ(MimeType("a.JS"), "text/javascript; charset=utf-8");
+  EXPECT_EQ(MimeType("a.bin"), "application/octet-stream");
+  fs::remove_all(tmp);
+}
+
+ServerConfig TestConfig() {
+  ServerConfig c;
+  c.realtime.sched_fifo = false;
+  c.realtime.lock_memory = false;
+  c.recording.dir = "";
+  c.limits.max_experiments = 3;
+  return c;
+}
+
+// The routes the issue lists: each must be in the table and in the OpenAPI document,
+// and the document must hold nothing the table does not serve.
+TEST(Routes, TableEqualsOpenApiAndIssueList) {
+  App app(TestConfig());
+  const std::set<std::string> issue = {
+      "GET /api/v1/health", "GET /api/v1/materials", "GET /api/v1/profiles", "GET /api/v1/config/default",
+      "GET /api/v1/experiments", "POST /api/v1/experiments", "GET /api/v1/experiments/{id}",
+      "PATCH /api/v1/experiments/{id}", "DELETE /api/v1/experiments/{id}", "POST /api/v1/experiments/{id}/start",
+      "POST /api/v1/experiments/{id}/pause", "POST /api/v1/experiments/{id}/reset",
+      "GET /api/v1/experiments/{id}/recording.csv", "POST /api/v1/experiments/{id}/memorize", "GET /api/v1/jobs/{id}",
+      "GET /api/v1/experiments/{id}/model", "PUT /api/v1/experiments/{id}/model",
+      "GET /api/v1/experiments/{id}/stiffness-curve", "GET /api/v1/experiments/{id}/stream", "GET /metrics",
+      "GET /api/v1/openapi.json", "GET /"};
+  std::set<std::string> served;
+  for (const auto& r : app.RouteList()) served.insert(r);
+  std::set<std::string> documented;
+  const auto doc = app.OpenApi();
+  EXPECT_EQ(doc["openapi"], "3.1.0");
+  for (const auto& [path, ops] : doc["paths"].items()) {
+    for (const auto& [method, op] : ops.items()) {
+      std::string m = method;
+      for (auto& ch : m) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+      documented.insert(m + " " + path);
+    }
+  }
+  EXPECT_EQ(served, documented);
+  for (const auto& r : issue) EXPECT_TRUE(served.count(r)) << r;
+}
+
+TEST(Routes, HandlersWithoutSockets) {
+  App app(TestConfig());  // not started: commands queue up, nothing steps
+  auto get = [&](const std::string& target) { return app.Handle({"GET", target, "", ""}); };
+  EXPECT_EQ(get("/api/v1/health").status, 200);
+  EXPECT_EQ(get("/api/v1/experiments/default").status, 200);
+  EXPECT_EQ(get("/api/v1/nothing").status, 404);
+  EXPECT_EQ(app.Handle({"PATCH", "/api/v1/experiments/default", "{", ""}).status, 400);
+  const auto r = app.Handle({"PATCH", "/api/v1/experiments/default", R"({"speed": 11})", ""});
+  EXPECT_EQ(r.status, 422);
+  EXPECT_EQ(r.content_type, "application/problem+json");
+  EXPECT_NE(r.body.find("\"field\":\"speed\""), std::string::npos);
+  EXPECT_EQ(app.Handle({"DELETE", "/api/v1/health", "", ""}).status, 405);
+  EXPECT_EQ(app.Handle({"POST", "/api/v1/experiments", R"({"id":"a"})", ""}).status, 201);
+  EXPECT_EQ(app.Handle({"POST", "/api/v1/experiments", R"({"id":"b"})", ""}).status, 201);
+  EXPECT_EQ(app.Handle({"POST", "/api/v1/experiments", R"({"id":"c"})", ""}).status, 409);  // limit 3
+  EXPECT_EQ(app.Handle({"DELETE", "/api/v1/experiments/a", "", ""}).status, 204);
+  EXPECT_EQ(get("/api/v1/experiments/a").status, 404);
+}
+
+TEST(Routes, TokenGuardsMutatingRequests) {
+  ServerConfig c = TestConfig();
+  c.token = "t0k";
+  App app(c);
+  EXPECT_EQ(app.Handle({"POST", "/api/v1/experiments/default/pause", "", ""}).status, 401);
+  EXPECT_EQ(app.Handle({"POST", "/api/v1/experiments/default/pause", "", "Bearer nope"}).status, 401);
+  EXPECT_EQ(app.Handle({"POST", "/api/v1/experiments/default/pause", "", "Bearer t0k"}).status, 200);
+  EXPECT_EQ(app.Handle({"GET", "/api/v1/experiments/default", "", ""}).status, 200);
+}
+
+TEST(Config, RejectsBadServerConfigNamingTheField) {
+  try {
+    LoadServerConfig(nlohmann::json::parse(R"({"limits": {"body_bytes": 1}})"));
+    FAIL();
+  } catch (const ParamError& e) {
+    EXPECT_EQ(e.path(), "limits.body_bytes");
+  }
+  EXPECT_THROW(LoadServerConfig(nlohmann::json::parse(R"({"prot": 1})")), ParamError);
+  EXPECT_EQ(LoadServerConfig(nlohmann::json::object()).bind, "127.0.0.1");
+}
+
+}  // namespace
+}  // namespace haptics::server
