@@ -22,3 +22,34 @@ if [ "${#missing[@]}" -gt 0 ]; then
   $sudo_cmd apt-get update -q
   $sudo_cmd apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
+
+# --- Web dashboard (issue 4): Debian's Chromium for the browser tests, npm packages
+# (uPlot, playwright-core) from package-lock.json, and uPlot copied into web/vendor/
+# (git-ignored) so the server serves it. Node.js 20 and npm come with the machine.
+web_packages=(chromium)
+web_missing=()
+for p in "${web_packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || web_missing+=("$p")
+done
+if [ "${#web_missing[@]}" -gt 0 ]; then
+  echo "install-deps: installing ${web_missing[*]}" >&2
+  sudo_cmd=""
+  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo_cmd apt-get update -q
+  $sudo_cmd apt-get install -y -q --no-install-recommends "${web_missing[@]}"
+fi
+
+repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+if command -v npm >/dev/null 2>&1; then
+  # npm ci only when node_modules is missing or older than the lock file.
+  stamp="$repo_root/node_modules/.package-lock.json"
+  if [ ! -f "$stamp" ] || [ "$repo_root/package-lock.json" -nt "$stamp" ]; then
+    echo "install-deps: npm ci" >&2
+    (cd "$repo_root" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
+  fi
+  # Never downloads anything: copies node_modules/uplot/dist into web/vendor/.
+  (cd "$repo_root" && node scripts/vendor-web.mjs)
+else
+  echo "install-deps: npm not found; the web dashboard and its browser test need Node.js 20 and npm" >&2
+fi

@@ -1,1 +1,15 @@
-# browser tests (issue 4)
+# browser tests (issue 4): the dashboard in Debian's headless Chromium, driven by
+# playwright-core (npm), against the real haptic-server on an ephemeral loopback port.
+# scripts/install-deps.sh installs chromium, runs npm ci and copies uPlot into
+# web/vendor/. The test bounds itself to 170 s and prints "N passed, N failed".
+find_program(NODE_EXECUTABLE NAMES node nodejs)
+if(NOT NODE_EXECUTABLE)
+  message(WARNING "node not found: the browser test (web_dashboard) is not registered; run scripts/install-deps.sh")
+elseif(NOT TARGET haptic-server)
+  message(WARNING "no haptic-server target: the browser test (web_dashboard) is not registered")
+else()
+  add_test(NAME web_dashboard
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dashboard.test.mjs $<TARGET_FILE:haptic-server> ${PROJECT_SOURCE_DIR}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(web_dashboard PROPERTIES TIMEOUT 200 LABELS web)
+endif()

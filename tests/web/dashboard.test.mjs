@@ -1,0 +1,379 @@
+// Browser test of the dashboard (issue 4): the real haptic-server on an ephemeral
+// loopback port, Debian's Chromium driven by playwright-core (never a downloaded
+// browser), every acceptance point of the issue checked through the page.
+//
+//   node tests/web/dashboard.test.mjs [path/to/haptic-server] [repo root]
+//
+// Defaults: $HAPTIC_SERVER or build/server/haptic-server; the repo root is two levels
+// up. Screenshots go to artifacts/web/*.png. Prints each check, the measured figures,
+// and a closing "N passed, N failed" line; exits non-zero on any failure.
+import { spawn } from 'node:child_process';
+import { mkdtempSync, mkdirSync, readFileSync, rmSync, existsSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const root = resolve(process.argv[3] || join(here, '..', '..'));
+const serverBin = resolve(process.argv[2] || process.env.HAPTIC_SERVER || join(root, 'build', 'server', 'haptic-server'));
+const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
+const artifacts = join(root, 'artifacts', 'web');
+const TOTAL_TIMEOUT_MS = 170_000;
+
+let passed = 0, failed = 0;
+const results = [];
+const figures = {};
+function check(name, ok, detail = '') {
+  if (ok) passed++; else failed++;
+  results.push({ name, ok, detail });
+  console.log(`${ok ? 'PASS' : 'FAIL'}  ${name}${detail ? ` — ${detail}` : ''}`);
+  return ok;
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const median = (a) => { const s = [...a].sort((x, y) => x - y); return s.length ? s[Math.floor(s.length / 2)] : NaN; };
+
+let server = null, context = null, userDir = null, recDir = null;
+async function cleanup() {
+  try { await context?.close(); } catch { /* already gone */ }
+  if (server && server.exitCode === null) server.kill('SIGKILL');
+  for (const d of [userDir, recDir]) if (d) rmSync(d, { recursive: true, force: true });
+}
+const watchdog = setTimeout(async () => {
+  check('whole test within time', false, `still running after ${TOTAL_TIMEOUT_MS / 1000} s`);
+  console.log(`\nweb: ${passed} passed, ${failed} failed`);
+  await cleanup();
+  process.exit(1);
+}, TOTAL_TIMEOUT_MS);
+
+// Starts the server; resolves with its base URL from the "listening on" line.
+function startServer(port = 0) {
+  return new Promise((resolveP, reject) => {
+    const args = ['--config', join(root, 'config', 'server.json'), '--bind', '127.0.0.1', '--port', String(port),
+      '--web-root', join(root, 'web'), '--recording-dir', recDir, '--no-realtime'];
+    const p = spawn(serverBin, args, { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
+    server = p;
+    let out = '', err = '';
+    const t = setTimeout(() => reject(new Error(`server did not print its URL in 20 s\n${out}\n${err}`)), 20_000);
+    p.stdout.on('data', (d) => {
+      out += d;
+      const m = out.match(/listening on (http:\/\/[^\s/]+)\//);
+      if (m) { clearTimeout(t); resolveP(m[1]); }
+    });
+    p.stderr.on('data', (d) => { err += d; if (err.length > 20000) err = err.slice(-10000); });
+    p.on('exit', (code) => { clearTimeout(t); reject(new Error(`server exited with ${code}\n${err}`)); });
+  });
+}
+function stopServer() {
+  return new Promise((r) => {
+    if (!server || server.exitCode !== null) return r();
+    const p = server;
+    const t = setTimeout(() => p.kill('SIGKILL'), 5000);
+    p.once('exit', () => { clearTimeout(t); r(); });
+    p.kill('SIGTERM');
+  });
+}
+
+async function waitFor(fn, { timeout = 10_000, interval = 100, what = 'condition' } = {}) {
+  const t0 = Date.now();
+  let last;
+  while (Date.now() - t0 < timeout) {
+    last = await fn();
+    if (last) return last;
+    await sleep(interval);
+  }
+  throw new Error(`timed out after ${timeout} ms waiting for ${what}`);
+}
+
+async function main() {
+  // --- Preconditions ---------------------------------------------------------
+  if (!existsSync(serverBin)) throw new Error(`no server binary at ${serverBin} (build haptic-server first)`);
+  if (!existsSync(chromiumPath)) throw new Error(`no Chromium at ${chromiumPath}: run scripts/install-deps.sh`);
+  if (!existsSync(join(root, 'web', 'vendor', 'uPlot.esm.js'))) throw new Error('web/vendor/uPlot.esm.js is missing: run scripts/install-deps.sh (npm ci)');
+  let chromium;
+  try { ({ chromium } = await import('playwright-core')); } catch (e) {
+    throw new Error(`playwright-core is not installed (run scripts/install-deps.sh): ${e.message}`);
+  }
+  mkdirSync(artifacts, { recursive: true });
+  userDir = mkdtempSync(join(tmpdir(), 'haptics-chromium-'));
+  recDir = mkdtempSync(join(tmpdir(), 'haptics-rec-'));
+
+  const base = await startServer(0);
+  const port = Number(new URL(base).port);
+  console.log(`server: ${base} (${serverBin})`);
+  const rest = async (method, path, body) => {
+    const r = await fetch(`${base}/api/v1${path}`, {
+      method, headers: body ? { 'Content-Type': 'application/json' } : {}, body: body ? JSON.stringify(body) : undefined,
+    });
+    const type = r.headers.get('content-type') || '';
+    return { status: r.status, body: type.includes('json') ? await r.json() : await r.text() };
+  };
+
+  context = await chromium.launchPersistentContext(userDir, {
+    executablePath: chromiumPath,
+    headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-quic',
+      '--no-first-run', '--disable-component-update', '--disable-sync'],
+    viewport: { width: 1400, height: 1000 },
+    acceptDownloads: true,
+  });
+  const page = context.pages()[0] || await context.newPage();
+  page.setDefaultTimeout(10_000);
+  const consoleErrors = [];
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
+  // Route nothing off the machine: refuse any request that is not to our server.
+  await context.route((url) => !url.href.startsWith(base) && !url.href.startsWith(`ws://127.0.0.1:${port}`), (r) => r.abort());
+
+  const dash = (expr) => page.evaluate(expr);
+  const stats = () => dash(() => window.__dashboard.stats());
+  const tail = (col, n) => page.evaluate(([c, k]) => window.__dashboard.window(c, k), [col, n]);
+
+  // --- 1. Page loads, no console errors ---------------------------------------------
+  const t0 = Date.now();
+  await page.goto(`${base}/`, { waitUntil: 'load' });
+  await page.waitForSelector('#st-conn[data-state="open"]', { timeout: 10_000 });
+  await waitFor(async () => (await stats()).rows > 200, { what: 'first telemetry rows' });
+  figures.loadToStreamMs = Date.now() - t0;
+  const uplots = await page.locator('.uplot').count();
+  check('page loads and the stream connects', true, `${figures.loadToStreamMs} ms to the first 200 rows`);
+  check('five uPlot charts on the page', uplots === 5, `${uplots} charts`);
+  await sleep(1000);
+  check('no console errors on load', consoleErrors.length === 0, consoleErrors.join(' | '));
+
+  // Every control has an accessible name (label, aria-label or text).
+  const unlabeled = await page.evaluate(() => [...document.querySelectorAll('input, select, textarea, button, a.button')]
+    .filter((el) => !(el.labels?.length || el.getAttribute('aria-label') || el.textContent.trim()))
+    .map((el) => el.id || el.outerHTML.slice(0, 60)));
+  check('every control is labelled', unlabeled.length === 0, unlabeled.join(', '));
+
+  // --- 2. A steel experiment, created and configured through the UI -----------------------
+  await page.locator('summary', { hasText: 'New / delete' }).click();
+  await page.fill('#new-id', 'web-steel');
+  await page.click('#btn-create');
+  await page.waitForSelector('#st-state:has-text("web-steel")');
+  await page.selectOption('#mat-type', 'preset:steel');
+  await page.click('#btn-material');
+  await page.click('#btn-reset');
+  await page.click('#btn-start');
+  const steelView = await waitFor(async () => {
+    const v = await rest('GET', '/experiments/web-steel');
+    return v.status === 200 && v.body.config?.environment?.name === 'steel' && v.body.state === 'running' ? v.body : null;
+  }, { what: 'web-steel running with steel' });
+  check('steel experiment created and running (REST)', !!steelView, `environment ${JSON.stringify(steelView.config.environment)}`);
+  // Let it run: the sinusoid has a 1.33 s period; 6 s of contact in the window.
+  await waitFor(async () => (await dash(() => window.__dashboard.last('t'))) > 6.0, { timeout: 20_000, what: 't > 6 s' });
+  const st = await stats();
+  const pts = st.points;
+  check('every live chart received points', ['chart-pos', 'chart-force', 'chart-s', 'chart-k', 'chart-kx'].every((k) => pts[k] > 10),
+    JSON.stringify(pts));
+  const N = 3000;  // the last 3 s at 1 kHz
+  const [xs, xm, dx, fh, fe, fhs, kt, kn, s] = await Promise.all(
+    ['x_s', 'x_m', 'dx', 'f_h', 'f_e', 'fhat_s', 'k_true', 'k_nn', 's'].map((c) => tail(c, N)));
+  const inContact = kt.map((k, i) => (k > 0 ? i : -1)).filter((i) => i >= 0);
+  const xsC = inContact.map((i) => xs[i]);
+  const ktSet = [...new Set(kt.map((k) => Math.round(k * 1000)))].sort((a, b) => a - b);  // N/m
+  figures.steel = {
+    x_s_contact_median_mm: median(xsC), x_s_max_mm: Math.max(...xs), contact_fraction: inContact.length / kt.length,
+    k_true_values_N_per_m: ktSet, dx_contact_max_um: Math.max(...inContact.map((i) => Math.abs(dx[i]))),
+    f_h_range_N: [Math.min(...fh), Math.max(...fh)], f_e_max_N: Math.max(...fe),
+    fhat_s_max_N: Math.max(...fhs), s_median_abs_N: median(s.map(Math.abs)), k_nn_median_contact_kN: median(inContact.map((i) => kn[i])),
+  };
+  console.log('steel figures:', JSON.stringify(figures.steel));
+  check('x_s settles near the surface (1 mm) in contact', inContact.length > 500 && median(xsC) > 0.99 && median(xsC) < 1.25,
+    `median x_s in contact ${median(xsC).toFixed(4)} mm over ${inContact.length} samples`);
+  check('k_true is steel\'s 62000 / 120000 N/m', ktSet.every((k) => k === 0 || k === 62000 || k === 120000) && ktSet.includes(120000),
+    `k_true values seen: ${ktSet.join(', ')} N/m`);
+  check('position tracking within tens of µm in contact', figures.steel.dx_contact_max_um < 100,
+    `max |x_m − x_s| in contact ${figures.steel.dx_contact_max_um.toFixed(1)} µm`);
+  check('forces plausible (f_h of the 0–13 N sinusoid, f_e ≥ 0 and ≤ 15 N)',
+    figures.steel.f_h_range_N[0] > -2 && figures.steel.f_h_range_N[1] < 15 && Math.min(...fe) >= 0 && figures.steel.f_e_max_N < 15 && figures.steel.f_e_max_N > 5,
+    `f_h ∈ [${figures.steel.f_h_range_N.map((v) => v.toFixed(2)).join(', ')}] N, max f_e ${figures.steel.f_e_max_N.toFixed(2)} N`);
+  check('x_m and x_s plotted in mm (close to each other)', Math.abs(median(xm) - median(xs)) < 0.1, `median x_m ${median(xm).toFixed(4)} mm`);
+  await page.screenshot({ path: join(artifacts, 'steel.png'), fullPage: true });
+
+  // --- 3. Frame time while streaming --------------------------------------------------
+  await dash(() => window.__dashboard.resetPerf());
+  const calls0 = (await stats()).setDataCalls, frames0 = (await stats()).telemetryFrames;
+  await sleep(5000);
+  const p = await stats();
+  figures.frame = {
+    median_interval_ms: p.medianFrameIntervalMs, median_work_ms: p.medianFrameWorkMs, p95_work_ms: p.p95FrameWorkMs,
+    setData_calls_per_s: (p.setDataCalls - calls0) / 5, telemetry_frames_per_s: (p.telemetryFrames - frames0) / 5,
+  };
+  console.log('frame figures:', JSON.stringify(figures.frame));
+  check('median frame time under 16 ms while streaming 1 kHz into 5 charts',
+    p.medianFrameWorkMs < 16 && p.medianFrameIntervalMs < 34,
+    `median work ${p.medianFrameWorkMs.toFixed(2)} ms (p95 ${p.p95FrameWorkMs.toFixed(2)} ms), median rAF interval ${p.medianFrameIntervalMs.toFixed(2)} ms`);
+  check('setData once per animation frame at most (not per message)', figures.frame.setData_calls_per_s <= 4 * 62 + 5,
+    `${figures.frame.setData_calls_per_s.toFixed(0)} setData/s for ${figures.frame.telemetry_frames_per_s.toFixed(0)} frames/s`);
+
+  // --- 4. CSV download ---------------------------------------------------------------
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#btn-csv')]);
+  const csvPath = await download.path();
+  const csv = readFileSync(csvPath, 'utf8').trim().split('\n');
+  const header = csv[0].split(',');
+  const expected = ['t', 'x_m', 'x_s', 'v_m', 'v_s', 'f_h', 'f_e', 'fhat_m', 'fhat_s', 'f_nn', 's', 'k_nn', 'k_true', 'k_rls', 'b_rls', 'i_m', 'i_s'];
+  const rowsOk = csv.slice(1).every((l) => l.split(',').length === header.length && l.split(',').every((v) => v === '' || Number.isFinite(Number(v))));
+  const ktIdx = header.indexOf('k_true');
+  const ktCsv = new Set(csv.slice(1).map((l) => Number(l.split(',')[ktIdx])));
+  check('CSV download parses with the right header', expected.every((f, i) => header[i] === f) && rowsOk && csv.length > 1000,
+    `${download.suggestedFilename()}: header ${csv[0]}; ${csv.length - 1} rows; k_true values ${[...ktCsv].join('/')}`);
+
+  // --- 5. Memorize: progress, then a curve --------------------------------------------
+  await page.evaluate(() => {
+    window.__memSeen = [];
+    const el = document.getElementById('mem-progress');
+    const rec = () => window.__memSeen.push(el.value);
+    new MutationObserver(rec).observe(document.getElementById('mem-text'), { childList: true, characterData: true, subtree: true });
+  });
+  await page.fill('#mem-epochs', '60');
+  const memT0 = Date.now();
+  await page.click('#btn-memorize');
+  await page.waitForSelector('#mem-text:has-text("done")', { timeout: 60_000 });
+  figures.memorizeMs = Date.now() - memT0;
+  const seen = await page.evaluate(() => window.__memSeen);
+  await waitFor(async () => (await stats()).points['chart-kx-memorized'] > 10, { what: 'the memorized curve on chart 5' });
+  const curve = await page.evaluate(() => window.__dashboard.charts.curve);
+  const kMed = median(curve.k);
+  check('memorizing shows progress', seen.some((v) => v > 0 && v < 1) || seen.length >= 2,
+    `progress values seen: ${seen.map((v) => v.toFixed(2)).join(' ')} in ${figures.memorizeMs} ms`);
+  check('then a memorized stiffness curve', curve.k.length > 10 && curve.k.every(Number.isFinite),
+    `${curve.k.length} points over x ∈ [${curve.x[0].toFixed(3)}, ${curve.x.at(-1).toFixed(3)}] mm, median ${kMed.toFixed(1)} kN/m`);
+  figures.memorized_curve_median_kN_per_m = kMed;
+  await page.locator('#chart-kx').scrollIntoViewIfNeeded();
+  await page.screenshot({ path: join(artifacts, 'memorized.png'), fullPage: true });
+
+  // Imitation: the memorized network becomes the environment.
+  await page.click('#btn-imitate');
+  const imit = await waitFor(async () => {
+    const v = await rest('GET', '/experiments/web-steel');
+    return v.body.config?.environment?.type === 'network' ? v.body : null;
+  }, { what: 'network environment' });
+  check('memorized network loaded as the environment (imitation)', !!imit, JSON.stringify(imit.config.environment));
+
+  // --- 6. Switch to sponge in the UI ------------------------------------------------------
+  await page.selectOption('#mat-type', 'preset:sponge');
+  await page.click('#btn-material');
+  const sponge = await waitFor(async () => {
+    const v = await rest('GET', '/experiments/web-steel');
+    return v.body.config?.environment?.name === 'sponge' ? v.body : null;
+  }, { what: 'sponge on the server' });
+  check('switching to sponge in the UI changes the server\'s experiment', !!sponge, JSON.stringify(sponge.config.environment));
+  await sleep(1500);
+  const ktSponge = (await tail('k_true', 1000)).filter((k) => k > 0);
+  check('k_true in the stream becomes sponge\'s (2 kN/m rising with depth)',
+    ktSponge.length > 50 && ktSponge.every((k) => k >= 1.99 && k < 30),
+    `k_true in contact ${Math.min(...ktSponge).toFixed(2)}–${Math.max(...ktSponge).toFixed(2)} kN/m`);
+
+  // --- 7. Live force ------------------------------------------------------------------
+  await page.selectOption('#op-type', 'live');
+  await page.click('#btn-operator');
+  await page.waitForSelector('#live-box:not([disabled])');
+  const setSlider = (v) => page.evaluate((x) => {
+    const el = document.getElementById('live-force');
+    el.value = String(x);
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  }, v);
+  const fhNow = async () => median(await tail('f_h', 50));  // the last 50 ms
+  await setSlider(3);
+  const tLive = Date.now();
+  await waitFor(async () => Math.abs((await fhNow()) - 3) < 0.5, { timeout: 5000, interval: 20, what: 'f_h ≈ 3 N' });
+  figures.liveSliderMs = Date.now() - tLive;
+  const fh3 = await fhNow();
+  await page.hover('#btn-hold');
+  await page.fill('#hold-force', '9');
+  await page.mouse.down();
+  await waitFor(async () => Math.abs((await fhNow()) - 9) < 0.5, { timeout: 5000, interval: 20, what: 'f_h ≈ 9 N while held' });
+  const fh9 = await fhNow();
+  await page.mouse.up();
+  await waitFor(async () => Math.abs((await fhNow()) - 3) < 0.5, { timeout: 5000, interval: 20, what: 'f_h back to 3 N' });
+  // Keyboard: Space on the focused hold button.
+  await page.focus('#btn-hold');
+  await page.keyboard.down('Space');
+  await waitFor(async () => Math.abs((await fhNow()) - 9) < 0.5, { timeout: 5000, interval: 20, what: 'f_h ≈ 9 N with Space held' });
+  await page.keyboard.up('Space');
+  await waitFor(async () => Math.abs((await fhNow()) - 3) < 0.5, { timeout: 5000, interval: 20, what: 'f_h back to 3 N after Space' });
+  check('the live control changes f_h in the stream', true,
+    `slider 3 N → f_h ${fh3.toFixed(2)} N in ${figures.liveSliderMs} ms; hold 9 N (mouse, then Space) → ${fh9.toFixed(2)} N; release → 3 N`);
+
+  // --- 8. Bad values: the server's message next to the field, nothing breaks ---------------
+  const before = (await rest('GET', '/experiments/web-steel')).body;
+  const bad = [];
+  async function badValue(label, fill, click, errSel) {
+    await fill();
+    await page.click(click);
+    const text = await page.locator(errSel).first().textContent({ timeout: 3000 }).catch(() => '');
+    const visible = text && await page.locator(errSel).first().isVisible();
+    bad.push(`${label} → "${text}"`);
+    return visible ? text : '';
+  }
+  let msg = await badValue('speed "fast!"', () => page.fill('#speed', 'fast!'), '#btn-speed', '#err-speed');
+  check('bad speed "fast!" → message next to the field', /number/i.test(msg), msg);
+  msg = await badValue('speed 50', () => page.fill('#speed', '50'), '#btn-speed', '#err-speed');
+  check('out-of-range speed 50 → message next to the field', /range|0\.1|10/.test(msg) && await page.getAttribute('#speed', 'aria-invalid') === 'true', msg);
+  await page.selectOption('#mat-type', 'kelvin_voigt');
+  msg = await badValue('k = -5', () => page.fill('#mat-params [data-path="environment.k"]', '-5'), '#btn-material',
+    '#mat-params .field-error[data-error-for="environment.k"]');
+  check('negative stiffness → message next to k', msg.length > 0, msg);
+  msg = await badValue('neurons 0', () => page.fill('#est-neurons', '0'), '#btn-estimator', '.field-error[data-error-for="estimator.smnn.neurons"]');
+  check('0 neurons → message next to the field', msg.length > 0, msg);
+  await page.selectOption('#op-type', 'sinusoid');
+  msg = await badValue('amplitude abc', () => page.fill('#op-params [data-path="operator.profile.amplitude"]', 'abc'), '#btn-operator',
+    '#op-params .field-error[data-error-for="operator.profile.amplitude"]');
+  check('non-numeric amplitude → message next to the field', msg.length > 0, msg);
+  msg = await badValue('epochs -3', () => page.fill('#mem-epochs', '-3'), '#btn-memorize', '.field-error[data-error-for="epochs"]');
+  check('negative epochs → message next to the field', msg.length > 0, msg);
+  await page.screenshot({ path: join(artifacts, 'errors.png'), fullPage: true });
+  const after = (await rest('GET', '/experiments/web-steel')).body;
+  const same = JSON.stringify(before.config) === JSON.stringify(after.config) && before.speed === after.speed;
+  const rows0 = (await stats()).rows;
+  await sleep(600);
+  const rows1 = (await stats()).rows;
+  check('nothing changed on the server, and the page keeps streaming', same && rows1 > rows0 && after.state === 'running',
+    `config unchanged: ${same}; ${rows1 - rows0} rows in 0.6 s`);
+  // A good value clears the message.
+  await page.fill('#speed', '1');
+  await page.click('#btn-speed');
+  await page.waitForFunction(() => document.getElementById('err-speed').textContent === '');
+  check('a valid value clears the message', (await page.getAttribute('#speed', 'aria-invalid')) === null);
+  const unexpected = consoleErrors.filter((e) => !/status of (4\d\d)/.test(e));
+  check('no console errors besides the rejected requests', unexpected.length === 0, unexpected.join(' | '));
+
+  // --- 9. Narrow window ---------------------------------------------------------------
+  await page.setViewportSize({ width: 420, height: 900 });
+  await sleep(500);
+  const overflow = await page.evaluate(() => document.documentElement.scrollWidth - document.documentElement.clientWidth);
+  const chartW = await page.evaluate(() => document.querySelector('#chart-pos .uplot').getBoundingClientRect().width);
+  check('readable in a narrow window (no horizontal overflow, charts fit)', overflow <= 1 && chartW <= 420,
+    `scrollWidth − clientWidth = ${overflow}px, chart width ${chartW.toFixed(0)} px`);
+  await page.screenshot({ path: join(artifacts, 'narrow.png'), fullPage: false });
+  await page.setViewportSize({ width: 1400, height: 1000 });
+
+  // --- 10. Reconnect after a server restart ------------------------------------------------
+  await stopServer();
+  await page.waitForSelector('#st-conn[data-state="reconnecting"]', { timeout: 10_000 });
+  const tRestart = Date.now();
+  await startServer(port);
+  await page.waitForSelector('#st-conn[data-state="open"]', { timeout: 15_000 });
+  const rowsR = (await stats()).rows;
+  await waitFor(async () => (await stats()).rows > rowsR + 200, { timeout: 10_000, what: 'telemetry after the restart' });
+  figures.reconnectMs = Date.now() - tRestart;
+  const expNow = (await stats()).experiment;
+  check('the page reconnects after the server restarts', true,
+    `streaming again ${figures.reconnectMs} ms after the restart, now on "${expNow}" (web-steel is gone with the old process)`);
+  await page.screenshot({ path: join(artifacts, 'reconnected.png'), fullPage: false });
+}
+
+const started = Date.now();
+try {
+  await main();
+} catch (e) {
+  check('test ran to the end', false, e.stack || String(e));
+}
+clearTimeout(watchdog);
+await cleanup();
+console.log(`\nfigures: ${JSON.stringify(figures)}`);
+console.log(`screenshots: ${artifacts}/{steel,memorized,errors,narrow,reconnected}.png`);
+console.log(`runtime ${((Date.now() - started) / 1000).toFixed(1)} s`);
+console.log(`web: ${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
