@@ -12,3 +12,8 @@ foreach(t api stream slow traversal sigterm)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_test.py $<TARGET_FILE:haptic-server> ${t})
   set_tests_properties(server_${t} PROPERTIES TIMEOUT 180 LABELS server)
 endforeach()
+
+# A short run of the load benchmark (the full one: build/server/haptic-load-bench).
+add_test(NAME server_load_bench_short
+         COMMAND $<TARGET_FILE:haptic-load-bench> --n 4 --seconds 1 --warmup 0.5)
+set_tests_properties(server_load_bench_short PROPERTIES TIMEOUT 60 LABELS server)

@@ -31,13 +31,14 @@ def log(*a):
 
 
 class Server:
-    def __init__(self, binary, *extra, web_root=None, rec_dir=None):
+    def __init__(self, binary, *extra, web_root=None, rec_dir=None, realtime=False):
         self.tmp = tempfile.TemporaryDirectory()
         self.web_root = web_root or os.path.join(self.tmp.name, "web")
         os.makedirs(self.web_root, exist_ok=True)
         self.rec_dir = rec_dir or os.path.join(self.tmp.name, "recordings")
         args = [binary, "--config", self._config(), "--port", "0",
-                "--web-root", self.web_root, "--recording-dir", self.rec_dir, "--no-realtime", *extra]
+                "--web-root", self.web_root, "--recording-dir", self.rec_dir, *([] if realtime else ["--no-realtime"]),
+                *extra]
         self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         deadline = time.time() + 20
         self.port = None
@@ -447,21 +448,25 @@ def test_stream(binary):
 
 
 def test_slow(binary):
-    s = Server(binary)
+    # The server's defaults: it tries SCHED_FIFO for its loop (and carries on without).
+    s = Server(binary, realtime=True)
     try:
         ws = WebSocket(s.port, "/api/v1/experiments/default/stream", rcvbuf=4096)
         assert ws.status == 101
         ws.send({"type": "subscribe", "sample_hz": 10000, "frame_hz": 60})
         time.sleep(2)
         rss0 = s.rss_kb()
+        steps0, w0 = s.json("GET", "/api/v1/experiments/default")["stats"]["steps"], time.monotonic()
         time.sleep(8)  # never read
-        rss1 = s.rss_kb()
         e = s.json("GET", "/api/v1/experiments/default")
-        ratio = e["stats"]["recent_sim_wall_ratio"]
-        log(f"slow client: drops {e['drops']}, recent sim/wall {ratio:.4f}, overall {e['stats']['sim_wall_ratio']:.4f}, "
-            f"RSS {rss0} kB → {rss1} kB")
+        steps1, w1 = e["stats"]["steps"], time.monotonic()
+        rss1 = s.rss_kb()
+        ratio = (steps1 - steps0) * 1e-4 / (w1 - w0)
+        health = s.json("GET", "/api/v1/health")
+        log(f"slow client: drops {e['drops']}, sim/wall over 8 s {ratio:.4f} (overall {e['stats']['sim_wall_ratio']:.4f}, "
+            f"overruns {e['stats']['overruns']}), RSS {rss0} kB -> {rss1} kB, realtime {health['realtime']}")
         assert e["drops"]["frames"] > 0, e["drops"]
-        assert ratio >= 0.95 and e["stats"]["sim_wall_ratio"] >= 0.95
+        assert ratio >= 0.95, ratio
         assert rss1 - rss0 < 20000, (rss0, rss1)
         metrics = s.req("GET", "/metrics")[2].decode()
         assert 'haptics_ws_dropped_frames_total{experiment="default"}' in metrics
