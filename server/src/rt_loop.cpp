@@ -152,8 +152,9 @@ void RtLoop::ApplyFromRT(Command& c) noexcept {
       s->exp->SetLiveForce(c.value);
       break;
     case T::kSetEnvironment:
-      // Copies a shared_ptr (atomic increment); the previous environment stays alive
-      // in the holder until the control side destroys it.
+      // Shared-pointer copies only (atomic counts, no allocation): the holder keeps the
+      // previous environment alive, so its last release happens on the control side.
+      c.environment->previous = s->exp->config().environment;
       s->exp->SetEnvironment(c.environment->next);
       returned_.push(c);
       break;
