@@ -127,7 +127,10 @@ function openStream() {
     sampleHz: SAMPLE_HZ, frameHz: FRAME_HZ, token: $('token').value,
     onState(st) {
       state.conn = st;
-      if (st === 'open') refreshAll();  // after a server restart, the list may have changed
+      // After a server restart the list may have changed; while reconnecting, the
+      // experiment may be gone for good (then refreshList switches to another one).
+      if (st === 'open') refreshAll();
+      else if (st === 'reconnecting') refreshList().catch(() => {});
       renderStatus();
     },
     onTelemetry(fields, rows) {

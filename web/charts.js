@@ -27,6 +27,17 @@ export const COLUMNS = [
 const fmt = (digits) => (u, v) => (v == null ? '–' : v.toFixed(digits));
 const num = (v, d = 3) => (v == null || !Number.isFinite(v) ? '–' : v.toPrecision(d));
 
+// y ranges: padded like uPlot's own, but never wider than ±1e9 display units, so a
+// diverging value (a runaway estimate, a network environment that lets the slave fly
+// off) cannot make uPlot generate billions of ticks and freeze the page.
+const LIMIT = 1e9;
+function safeRange(u, min, max) {
+  let lo = Number.isFinite(min) ? Math.max(min, -LIMIT) : -1;
+  let hi = Number.isFinite(max) ? Math.min(max, LIMIT) : 1;
+  if (!(hi >= lo)) { lo = -1; hi = 1; }
+  return uPlot.rangeNum(lo, hi, 0.1, true);
+}
+
 function axis(label, extra = {}) {
   return { label, labelSize: 18, size: 56, stroke: '#3b4252', grid: { stroke: '#eceef2' }, ticks: { stroke: '#d6dae1' }, ...extra };
 }
@@ -92,7 +103,10 @@ export class Charts {
   makeTimeChart(spec) {
     const el = document.getElementById(spec.id);
     const scales = { x: { time: false, range: (u, min, max) => [Math.max(0, max - this.windowS), Math.max(max, this.windowS)] } };
-    for (const s of spec.series) if (s.scale && !scales[s.scale]) scales[s.scale] = { auto: true };
+    for (const s of spec.series) {
+      const k = s.scale ?? 'y';
+      if (!scales[k]) scales[k] = { auto: true, range: safeRange };
+    }
     const opts = {
       ...sizeOf(el),
       scales,
@@ -116,7 +130,7 @@ export class Charts {
     const el = document.getElementById('chart-kx');
     const opts = {
       ...sizeOf(el),
-      scales: { x: { time: false } },
+      scales: { x: { time: false, range: safeRange }, y: { auto: true, range: safeRange } },
       legend: { live: true },
       series: [
         { label: 'x [mm]', value: fmt(4) },

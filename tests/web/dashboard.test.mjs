@@ -20,20 +20,24 @@ const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 const artifacts = join(root, 'artifacts', 'web');
 const TOTAL_TIMEOUT_MS = 170_000;
 
+const T0 = Date.now();
 let passed = 0, failed = 0;
 const results = [];
 const figures = {};
 function check(name, ok, detail = '') {
   if (ok) passed++; else failed++;
   results.push({ name, ok, detail });
-  console.log(`${ok ? 'PASS' : 'FAIL'}  ${name}${detail ? ` — ${detail}` : ''}`);
+  const at = ((Date.now() - T0) / 1000).toFixed(1).padStart(5);
+  console.log(`${ok ? 'PASS' : 'FAIL'} ${at}s  ${name}${detail ? ` — ${detail}` : ''}`);
   return ok;
 }
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const median = (a) => { const s = [...a].sort((x, y) => x - y); return s.length ? s[Math.floor(s.length / 2)] : NaN; };
 
+let stopBeat = () => {};
 let server = null, context = null, userDir = null, recDir = null;
 async function cleanup() {
+  stopBeat();
   try { await context?.close(); } catch { /* already gone */ }
   if (server && server.exitCode === null) server.kill('SIGKILL');
   for (const d of [userDir, recDir]) if (d) rmSync(d, { recursive: true, force: true });
@@ -120,10 +124,24 @@ async function main() {
   page.setDefaultTimeout(10_000);
   const consoleErrors = [];
   page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
-  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
+  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.stack || e.message}`));
   // Route nothing off the machine: refuse any request that is not to our server.
   await context.route((url) => !url.href.startsWith(base) && !url.href.startsWith(`ws://127.0.0.1:${port}`), (r) => r.abort());
 
+  // Heartbeat: how long the page's main thread takes to answer, all along the test.
+  figures.maxStallMs = 0;
+  let beating = true;
+  (async () => {
+    while (beating) {
+      const t = Date.now();
+      try { await page.evaluate(() => 1); } catch { await sleep(250); continue; }
+      const d = Date.now() - t;
+      if (d > figures.maxStallMs) figures.maxStallMs = d;
+      if (d > 1000) console.log(`  (page answered after ${d} ms at ${((Date.now() - T0) / 1000).toFixed(1)} s)`);
+      await sleep(250);
+    }
+  })();
+  stopBeat = () => { beating = false; };
   const dash = (expr) => page.evaluate(expr);
   const stats = () => dash(() => window.__dashboard.stats());
   const tail = (col, n) => page.evaluate(([c, k]) => window.__dashboard.window(c, k), [col, n]);
@@ -252,6 +270,9 @@ async function main() {
   check('memorized network loaded as the environment (imitation)', !!imit, JSON.stringify(imit.config.environment));
 
   // --- 6. Switch to sponge in the UI ------------------------------------------------------
+  // (A reset first: the memorized network is not stiff enough to hold the slave, which
+  // then runs far past the surface; see the report.)
+  await page.click('#btn-reset');
   await page.selectOption('#mat-type', 'preset:sponge');
   await page.click('#btn-material');
   const sponge = await waitFor(async () => {
@@ -260,10 +281,14 @@ async function main() {
   }, { what: 'sponge on the server' });
   check('switching to sponge in the UI changes the server\'s experiment', !!sponge, JSON.stringify(sponge.config.environment));
   await sleep(1500);
-  const ktSponge = (await tail('k_true', 1000)).filter((k) => k > 0);
-  check('k_true in the stream becomes sponge\'s (2 kN/m rising with depth)',
-    ktSponge.length > 50 && ktSponge.every((k) => k >= 1.99 && k < 30),
-    `k_true in contact ${Math.min(...ktSponge).toFixed(2)}–${Math.max(...ktSponge).toFixed(2)} kN/m`);
+  // Sponge: k(p) = 2000 N/m + 8e6 N/m² · p, p = x_s − 1 mm; in kN/m and mm: 2 + 8 (x_s − 1).
+  const [ktS, xsS] = await Promise.all([tail('k_true', 1000), tail('x_s', 1000)]);
+  const contactS = ktS.map((k, i) => [k, xsS[i]]).filter(([k]) => k > 0);
+  const worstS = Math.max(...contactS.map(([k, x]) => Math.abs(k - (2 + 8 * (x - 1)))));
+  check('k_true in the stream becomes sponge\'s (2 kN/m + 8e6 N/m² · penetration)',
+    contactS.length > 50 && contactS.every(([k]) => k >= 1.99) && worstS < 0.5,
+    `${contactS.length} samples in contact, k_true ${Math.min(...contactS.map((c) => c[0])).toFixed(2)}–${Math.max(...contactS.map((c) => c[0])).toFixed(2)} kN/m, ` +
+    `worst deviation from the sponge law ${worstS.toFixed(3)} kN/m`);
 
   // --- 7. Live force ------------------------------------------------------------------
   await page.selectOption('#op-type', 'live');
@@ -301,9 +326,16 @@ async function main() {
   const bad = [];
   async function badValue(label, fill, click, errSel) {
     await fill();
+    const loc = page.locator(errSel).first();
+    const old = (await loc.textContent().catch(() => '')) || '';
     await page.click(click);
-    const text = await page.locator(errSel).first().textContent({ timeout: 3000 }).catch(() => '');
-    const visible = text && await page.locator(errSel).first().isVisible();
+    // Wait for the server's answer to land next to the field.
+    await page.waitForFunction(([sel, o]) => {
+      const el = document.querySelector(sel);
+      return el && el.textContent !== '' && el.textContent !== o;
+    }, [errSel, old], { timeout: 5000 }).catch(() => {});
+    const text = (await loc.textContent({ timeout: 1000 }).catch(() => '')) || '';
+    const visible = text && await loc.isVisible();
     bad.push(`${label} → "${text}"`);
     return visible ? text : '';
   }
@@ -339,15 +371,18 @@ async function main() {
   const unexpected = consoleErrors.filter((e) => !/status of (4\d\d)/.test(e));
   check('no console errors besides the rejected requests', unexpected.length === 0, unexpected.join(' | '));
 
-  // --- 9. Narrow window ---------------------------------------------------------------
-  await page.setViewportSize({ width: 420, height: 900 });
-  await sleep(500);
-  const overflow = await page.evaluate(() => document.documentElement.scrollWidth - document.documentElement.clientWidth);
-  const chartW = await page.evaluate(() => document.querySelector('#chart-pos .uplot').getBoundingClientRect().width);
+  // --- 9. Narrow window: the dashboard in a second tab, 420 px wide -------------------
+  const narrow = await context.newPage();
+  await narrow.setViewportSize({ width: 420, height: 900 });
+  await narrow.goto(`${base}/?experiment=web-steel`, { waitUntil: 'load' });
+  await narrow.waitForSelector('#st-conn[data-state="open"]', { timeout: 10_000 });
+  await narrow.waitForFunction(() => window.__dashboard.stats().points['chart-pos'] > 100, null, { timeout: 10_000 });
+  const overflow = await narrow.evaluate(() => document.documentElement.scrollWidth - document.documentElement.clientWidth);
+  const chartW = await narrow.evaluate(() => Math.max(...[...document.querySelectorAll('.uplot')].map((e) => e.getBoundingClientRect().right)));
   check('readable in a narrow window (no horizontal overflow, charts fit)', overflow <= 1 && chartW <= 420,
-    `scrollWidth − clientWidth = ${overflow}px, chart width ${chartW.toFixed(0)} px`);
-  await page.screenshot({ path: join(artifacts, 'narrow.png'), fullPage: false });
-  await page.setViewportSize({ width: 1400, height: 1000 });
+    `420 px viewport: scrollWidth − clientWidth = ${overflow}px, rightmost chart edge ${chartW.toFixed(0)} px`);
+  await narrow.screenshot({ path: join(artifacts, 'narrow.png'), fullPage: false, timeout: 30_000 });
+  await narrow.close();
 
   // --- 10. Reconnect after a server restart ------------------------------------------------
   await stopServer();
@@ -369,6 +404,18 @@ try {
   await main();
 } catch (e) {
   check('test ran to the end', false, e.stack || String(e));
+  const page = context?.pages()[0];
+  if (page) {
+    await page.screenshot({ path: join(artifacts, 'failure.png'), fullPage: true, timeout: 5000 }).catch(() => {});
+    const st = await Promise.race([page.evaluate(() => window.__dashboard.stats()).catch((x) => String(x)), sleep(3000).then(() => 'page unresponsive')]);
+    console.log('page state at failure:', JSON.stringify(st));
+    const ranges = await Promise.race([page.evaluate(() => {
+      const d = window.__dashboard, o = {};
+      for (const c of d.ring.names) { const v = Array.from(d.ring.view(c)).filter(Number.isFinite); o[c] = [Math.min(...v), Math.max(...v)]; }
+      return o;
+    }).catch((x) => String(x)), sleep(3000).then(() => 'page unresponsive')]);
+    console.log('ring ranges at failure:', JSON.stringify(ranges));
+  }
 }
 clearTimeout(watchdog);
 await cleanup();
