@@ -3,7 +3,7 @@
 //   hapticsim run [--config FILE] [--set path=value ...] --duration S --out FILE.csv [--decimate N] [--quiet]
 //   hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--json] [--quiet]
 //   hapticsim memorize --data FILE.csv[:shift_m] ... --epochs E [--neurons N] [--target fhat_s|f_e]
-//                      [--config FILE] [--set ...] [--min-force F] [--no-shuffle] --out model.json [--quiet]
+//                      [--set memorize.KEY=value ...] [--min-force F] [--no-shuffle] --out model.json [--quiet]
 //   hapticsim curve --model model.json [--from P --to P --points N]
 //
 // Exit code 0 on success, 2 on bad input with a one-line message naming what is wrong.
@@ -31,7 +31,7 @@ constexpr const char* kUsage =
     "  hapticsim run [--config FILE] [--set path=value ...] --duration S --out FILE.csv [--decimate N] [--quiet]\n"
     "  hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--json] [--quiet]\n"
     "  hapticsim memorize --data FILE.csv[:shift_m] ... --epochs E [--neurons N] [--target fhat_s|f_e]\n"
-    "                     [--config FILE] [--set path=value ...] [--min-force F] [--no-shuffle] --out model.json\n"
+    "                     [--set memorize.KEY=value ...] [--min-force F] [--no-shuffle] --out model.json\n"
     "  hapticsim curve --model model.json [--from P --to P --points N]\n";
 
 // Command-line options: repeated flags (--set, --data) keep every value in order.
@@ -184,9 +184,21 @@ int Memorize(const Args& args) {
     ds.shift = shift;
     datasets.push_back(std::move(ds));
   }
-  json config = ConfigJson(args);
-  haptics::SmnnParams params =
-      haptics::LoadSmnnParams(config.value("estimator", json::object()).value("smnn", json::object()));
+  // The network: MemorizationSmnnParams(), overridden by --set memorize.<key>=value
+  // (e.g. memorize.law_dt=0.002) and --neurons.
+  json config = args.Has("config") ? ConfigJson(args) : json::object();
+  json overrides = json::object();
+  if (args.values.count("set")) {
+    for (const std::string& assignment : args.values.at("set")) {
+      const std::size_t eq = assignment.find('=');
+      const std::string path = assignment.substr(0, eq);
+      if (eq == std::string::npos || path.rfind("memorize.", 0) != 0) {
+        throw ParamError("--set " + assignment, "memorize takes memorize.<smnn key>=value");
+      }
+      haptics::SetByPath(overrides, path.substr(9), assignment.substr(eq + 1));
+    }
+  }
+  haptics::SmnnParams params = haptics::LoadSmnnParams(overrides, "memorize", haptics::MemorizationSmnnParams());
   params.neurons = static_cast<int>(args.Integer("neurons", params.neurons, 1, haptics::kMaxNeurons));
   haptics::TrainOptions options;
   args.Get("epochs");  // required
@@ -194,6 +206,7 @@ int Memorize(const Args& args) {
   options.min_force = args.Number("min-force", options.min_force, 0.0, 1e3);
   options.shuffle = !args.flags.count("no-shuffle");
   options.seed = config.value("seed", 1ULL);
+  options.min_force = args.Has("min-force") ? options.min_force : 0.05;  // contact samples
   const bool quiet = args.flags.count("quiet");
   const std::string out_path = args.Get("out");
 
@@ -251,7 +264,7 @@ int main(int argc, char** argv) {
     }
     if (command == "memorize") {
       return Memorize(Parse(argc, argv, {{"data", true}, {"epochs", true}, {"neurons", true}, {"target", true},
-                                         {"config", true}, {"set", true}, {"min-force", true}, {"no-shuffle", false},
+                                         {"set", true}, {"min-force", true}, {"no-shuffle", false},
                                          {"out", true}, {"quiet", false}}));
     }
     if (command == "curve") {

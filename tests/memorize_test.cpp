@@ -111,11 +111,7 @@ Dataset Spring(double k, double x0, int samples, std::uint64_t seed) {
   return ds;
 }
 
-SmnnParams TrainParams() {
-  SmnnParams p;  // defaults, 1e-4 s of law time per sample
-  p.law_dt = 1e-4;
-  return p;
-}
+SmnnParams TrainParams() { return MemorizationSmnnParams(); }
 
 TEST(Memorize, RmsErrorFallsEpochOverEpoch) {
   const Dataset ds = Spring(6000.0, 1e-3, 1000, 1);
@@ -131,13 +127,13 @@ TEST(Memorize, RmsErrorFallsEpochOverEpoch) {
   for (std::size_t i = 1; i < r.history.size(); ++i) {
     EXPECT_LT(r.history[i].rms_error, r.history[i - 1].rms_error) << "epoch " << r.history[i].epoch;
   }
-  // Measured: 5.13 N after epoch 1, 0.55 N after epoch 20; require a 5x reduction.
-  EXPECT_LT(r.history.back().rms_error, r.history.front().rms_error / 5.0);
+  // Measured: 4.27 N after epoch 1, 0.015 N after epoch 20; require a 50x reduction.
+  EXPECT_LT(r.history.back().rms_error, r.history.front().rms_error / 50.0);
 }
 
 // The memorized force and its mean slope over the data. Measured after 20 epochs: the
-// slope from the curve's ends is 5616 N/m (6 % below k = 6000) and the force RMS over
-// the range 0.55 N; bounds 15 % and 1 N are quality bounds, ≈ 2x the measurement.
+// slope from the curve's ends is 5992 N/m (0.1 % below k = 6000) and the training RMS
+// 0.015 N; the bounds 2 % and 0.2 N are quality bounds, ≈ 10x the measurement.
 TEST(Memorize, LinearSpringMeanStiffnessNearK) {
   const double k = 6000.0, x0 = 1e-3;
   TrainOptions o;
@@ -148,27 +144,27 @@ TEST(Memorize, LinearSpringMeanStiffnessNearK) {
   EXPECT_DOUBLE_EQ(curve.front().x, x0 + 1e-4);
   EXPECT_DOUBLE_EQ(curve.back().x, x0 + 1.4e-3);
   const double mean_slope = (curve.back().force - curve.front().force) / (curve.back().x - curve.front().x);
-  EXPECT_NEAR(mean_slope, k, 0.15 * k);
+  EXPECT_NEAR(mean_slope, k, 0.02 * k);
   double sq = 0.0;
   for (const CurvePoint& c : curve) sq += std::pow(c.force - k * (c.x - x0), 2);
-  EXPECT_LT(std::sqrt(sq / curve.size()), 1.0);
+  EXPECT_LT(std::sqrt(sq / curve.size()), 0.2);
   // The curve's stiffness is the network's (30) at ẋ = 0.
   for (const CurvePoint& c : curve) {
     EXPECT_EQ(c.stiffness, r.model.network.Evaluate(r.model.weights, c.x, 0.0).stiffness);
   }
 }
 
-// The requirement: ∂NNF/∂x near k at every point inside the data range. This
-// does NOT hold with the current learning laws (measured after 20 epochs: 6700-7700 N/m
-// in the lower half, falling to 1900 N/m at the top; longer training drifts further,
-// see the report). Kept as a failing target for the SMNN work: 20 % of k.
+// The requirement: ∂NNF/∂x near k at every point inside the data range.
+// Measured after 20 epochs with the hidden slope (6'): 5753-6081 N/m, worst 4.1 %;
+// the bound is the issue's ±15 %. (With the paper's (6) it falls to 1900 N/m: the
+// neurons saturate; see smnn.h.)
 TEST(Memorize, LinearSpringStiffnessCurveNearKPointwise) {
   const double k = 6000.0, x0 = 1e-3;
   TrainOptions o;
   o.epochs = 20;
   const TrainResult r = Memorize(TrainParams(), {Spring(k, x0, 1000, 1)}, o);
   for (const CurvePoint& c : StiffnessCurve(r.model, x0 + 1.5e-4, x0 + 1.35e-3, 9)) {
-    EXPECT_NEAR(c.stiffness, k, 0.2 * k) << "x = " << c.x;
+    EXPECT_NEAR(c.stiffness, k, 0.15 * k) << "x = " << c.x;
   }
 }
 

@@ -201,7 +201,7 @@ EstimatorParams LoadEstimator(const json& j) {
   ObjectReader r(j, "estimator");
   EstimatorParams e;
   r.Number("contact_force", e.contact_force);
-  e.smnn = LoadSmnnParams(r.Object("smnn"), "estimator.smnn");
+  e.smnn = LoadSmnnParams(r.Object("smnn"), "estimator.smnn", e.smnn);
   {
     // `learn` belongs to the online use of the network, not to the network itself.
     const json& smnn = r.Object("smnn");
@@ -229,21 +229,40 @@ EstimatorParams LoadEstimator(const json& j) {
   return e;
 }
 
-SmnnParams LoadSmnnParamsImpl(const json& j, std::string_view path, bool allow_learn) {
+SmnnParams LoadSmnnParamsImpl(const json& j, std::string_view path, bool allow_learn, const SmnnParams& base) {
   ObjectReader r(j, std::string(path));
-  SmnnParams p;
+  SmnnParams p = base;
   r.Integer("neurons", p.neurons, 1, kMaxNeurons);
   r.Number("alpha", p.alpha);
   r.Number("sigma", p.sigma);
   r.Number("init_weight", p.init_weight);
   r.Number("law_dt", p.law_dt);
   r.Number("weight_bound", p.weight_bound);
+  if (r.Has("metric")) {
+    std::string metric;
+    r.String("metric", metric);
+    if (metric == "euclidean") {
+      p.metric = SmnnMetric::kEuclidean;
+    } else if (metric == "information") {
+      p.metric = SmnnMetric::kInformation;
+    } else {
+      throw ParamError(r.At("metric"), "\"" + metric + "\" is not allowed: must be \"euclidean\" or \"information\"");
+    }
+  }
+  r.Number("hidden_rate", p.hidden_rate);
+  r.Bool("hidden_slope", p.hidden_slope);
+  r.Number("forgetting", p.forgetting);
+  r.Number("metric_init", p.metric_init);
+  r.Number("metric_trace_max", p.metric_trace_max);
   {
     ObjectReader in(r.Object("input"), r.At("input"));
     in.Number("position_offset", p.input.position_offset);
     in.Number("position_scale", p.input.position_scale);
     in.Number("velocity_scale", p.input.velocity_scale);
     in.Bool("bias", p.input.bias);
+    in.Number("origin_force", p.input.origin_force);
+    in.Number("scale_force", p.input.scale_force);
+    in.Number("scale_factor", p.input.scale_factor);
     in.RejectUnknown();
   }
   if (allow_learn) r.Has("learn");  // read by LoadEstimator
@@ -254,8 +273,8 @@ SmnnParams LoadSmnnParamsImpl(const json& j, std::string_view path, bool allow_l
 
 }  // namespace
 
-SmnnParams LoadSmnnParams(const json& j, std::string_view path) {
-  return LoadSmnnParamsImpl(j, path, path == "estimator.smnn");
+SmnnParams LoadSmnnParams(const json& j, std::string_view path, const SmnnParams& base) {
+  return LoadSmnnParamsImpl(j, path, path == "estimator.smnn", base);
 }
 
 json SmnnParamsToJson(const SmnnParams& p) {
@@ -265,11 +284,20 @@ json SmnnParamsToJson(const SmnnParams& p) {
           {"init_weight", p.init_weight},
           {"law_dt", p.law_dt},
           {"weight_bound", p.weight_bound},
+          {"metric", p.metric == SmnnMetric::kEuclidean ? "euclidean" : "information"},
+          {"hidden_rate", p.hidden_rate},
+          {"hidden_slope", p.hidden_slope},
+          {"forgetting", p.forgetting},
+          {"metric_init", p.metric_init},
+          {"metric_trace_max", p.metric_trace_max},
           {"input",
            {{"position_offset", p.input.position_offset},
             {"position_scale", p.input.position_scale},
             {"velocity_scale", p.input.velocity_scale},
-            {"bias", p.input.bias}}}};
+            {"bias", p.input.bias},
+            {"origin_force", p.input.origin_force},
+            {"scale_force", p.input.scale_force},
+            {"scale_factor", p.input.scale_factor}}}};
 }
 
 OperatorParams LoadOperator(const json& j, std::string_view path) {

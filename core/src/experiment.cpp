@@ -73,7 +73,10 @@ void Experiment::Reset() {
 }
 
 void Experiment::SetEnvironment(EnvironmentPtr environment) {
-  if (environment) config_.environment = std::move(environment);
+  if (!environment) return;
+  config_.environment = std::move(environment);
+  state_.smnn = smnn_.Initial(config_.seed);
+  state_.rls = rls_.Initial();
 }
 
 void Experiment::SetOperator(const OperatorParams& params) {

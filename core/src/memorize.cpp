@@ -160,6 +160,13 @@ std::vector<CurvePoint> StiffnessCurve(const SmnnModel& model, double from, doub
 }
 
 nlohmann::json ModelToJson(const SmnnModel& model, const nlohmann::json& metadata) {
+  // A model is self-contained: coordinates latched online become the fixed input
+  // normalization, and the learning-only metric P is not saved.
+  SmnnParams params = model.network.params();
+  if (model.weights.origin_latched) params.input.position_offset = model.weights.origin;
+  if (model.weights.scale_latched) params.input.position_scale = model.weights.scale;
+  params.input.origin_force = 0.0;
+  params.input.scale_force = 0.0;
   nlohmann::json w1 = nlohmann::json::array();
   for (int i = 0; i < model.weights.w1.rows(); ++i) {
     nlohmann::json row = nlohmann::json::array();
@@ -170,7 +177,7 @@ nlohmann::json ModelToJson(const SmnnModel& model, const nlohmann::json& metadat
   for (int i = 0; i < model.weights.w2.size(); ++i) w2.push_back(model.weights.w2(i));
   return {{"format", kModelFormat},
           {"version", kModelVersion},
-          {"params", SmnnParamsToJson(model.network.params())},
+          {"params", SmnnParamsToJson(params)},
           {"weights", {{"w1", w1}, {"w2", w2}}},
           {"metadata", metadata}};
 }
@@ -191,7 +198,7 @@ SmnnModel ModelFromJson(const nlohmann::json& j, std::string_view path_view) {
     }
   }
   if (!j.contains("params") || !j.contains("weights")) throw ParamError(path, "needs params and weights");
-  const Smnn net(LoadSmnnParams(j["params"], JoinPath(path, "params")), JoinPath(path, "params"));
+  const Smnn net(LoadSmnnParams(j["params"], JoinPath(path, "params"), SmnnParams{}), JoinPath(path, "params"));
   const int n = net.params().neurons;
   const int p = net.params().inputs();
   const nlohmann::json& weights = j["weights"];
@@ -207,7 +214,7 @@ SmnnModel ModelFromJson(const nlohmann::json& j, std::string_view path_view) {
   if (!w2.is_array() || static_cast<int>(w2.size()) != n) {
     throw ParamError(wpath + ".w2", "must be " + std::to_string(n) + " numbers");
   }
-  SmnnState s;
+  SmnnState s = net.Initial(0);  // sizes, and the metric P should learning continue
   s.w1.resize(n, p);
   s.w2.resize(n);
   for (int i = 0; i < n; ++i) {

@@ -178,7 +178,7 @@ MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons
     }
     datasets.push_back(std::move(ds));
   }
-  SmnnParams params = configs.front().estimator.smnn;
+  SmnnParams params = MemorizationSmnnParams();
   params.neurons = neurons;
   TrainOptions options;
   options.epochs = epochs;

@@ -8,9 +8,9 @@
 namespace haptics {
 namespace {
 
-constexpr double kNormFloor = 1e-12;  // floor of XᵀX and T_HᵀT_H
+constexpr double kNormFloor = 1e-12;  // floor of XᵀX, T_HᵀT_H and T_HᵀPT_H
 
-bool AllFinite(const SmnnState& s) { return s.w1.allFinite() && s.w2.allFinite(); }
+bool AllFinite(const InputWeights& w1, const HiddenVector& w2) { return w1.allFinite() && w2.allFinite(); }
 
 }  // namespace
 
@@ -21,9 +21,44 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "init_weight"), init_weight, 0.0, 100.0);
   CheckPositive(JoinPath(path, "law_dt"), law_dt, 1.0);
   CheckRange(JoinPath(path, "weight_bound"), weight_bound, 0.0, 1e6);
+  CheckRange(JoinPath(path, "hidden_rate"), hidden_rate, 0.0, 1e3);
+  CheckPositive(JoinPath(path, "forgetting"), forgetting, 1.0);
+  CheckPositive(JoinPath(path, "metric_init"), metric_init, 1e12);
+  CheckRange(JoinPath(path, "metric_trace_max"), metric_trace_max, 1.0, 1e12);
   CheckRange(JoinPath(path, "input.position_offset"), input.position_offset, -1.0, 1.0);
   CheckPositive(JoinPath(path, "input.position_scale"), input.position_scale, 1.0);
   CheckPositive(JoinPath(path, "input.velocity_scale"), input.velocity_scale, 100.0);
+  CheckRange(JoinPath(path, "input.origin_force"), input.origin_force, 0.0, 1e3);
+  CheckRange(JoinPath(path, "input.scale_force"), input.scale_force, 0.0, 1e3);
+  CheckPositive(JoinPath(path, "input.scale_factor"), input.scale_factor, 1e3);
+  if (input.scale_force > 0.0 && input.origin_force > 0.0 && !(input.scale_force > input.origin_force)) {
+    throw ParamError(JoinPath(path, "input.scale_force"), "must exceed input.origin_force (" +
+                                                              FormatNumber(input.origin_force) + ")");
+  }
+}
+
+SmnnParams IdentifyingSmnnParams() {
+  SmnnParams p;  // n = 12, α = 2.8, σ = 0.015, initial weights in [−1, 1] (Table I)
+  p.law_dt = 3e-3;
+  p.metric = SmnnMetric::kInformation;
+  p.hidden_rate = 0.0;
+  p.forgetting = 0.9995;
+  p.metric_init = 3.0;
+  p.metric_trace_max = 100.0;
+  p.input.bias = true;
+  p.input.velocity_scale = 0.05;
+  p.input.origin_force = 0.05;
+  p.input.scale_force = 1.0;
+  p.input.scale_factor = 4.0;
+  return p;
+}
+
+SmnnParams MemorizationSmnnParams() {
+  SmnnParams p;  // α = 2.8, σ = 0.015, initial weights in [−1, 1] (Table I)
+  p.neurons = 26;
+  p.law_dt = 1e-3;
+  p.hidden_slope = true;
+  return p;
 }
 
 Smnn::Smnn(const SmnnParams& params, std::string_view path) : p_(params) { p_.Validate(path); }
@@ -43,48 +78,95 @@ SmnnState Smnn::Initial(std::uint64_t seed) const {
     for (int j = 0; j < p_.inputs(); ++j) s.w1(i, j) = uniform();
   }
   for (int i = 0; i < p_.neurons; ++i) s.w2(i) = uniform();
+  if (p_.metric == SmnnMetric::kInformation) {
+    s.metric = MetricMatrix::Identity(p_.neurons, p_.neurons) * p_.metric_init;
+  }
   return s;
 }
 
 SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
   SmnnEval e;
+  const double scale = Scale(s);
+  e.x = x;
   e.input.resize(p_.inputs());
-  e.input(0) = (x - p_.input.position_offset) / p_.input.position_scale;
+  e.input(0) = (x - Origin(s)) / scale;
   e.input(1) = v / p_.input.velocity_scale;
   if (p_.input.bias) e.input(2) = 1.0;
   e.hidden = (s.w1 * e.input).array().tanh().matrix();  // (8)
   e.force = s.w2.dot(e.hidden);                           // (9)
-  // (30) through the chain rule: ∂NNF/∂x = Σ w2_i (1 − τ_i²) w1_i0 / position_scale.
+  // (30) through the chain rule: ∂NNF/∂x = Σ w2_i (1 − τ_i²) w1_i0 / scale.
   const HiddenVector gain = s.w2.cwiseProduct((1.0 - e.hidden.array().square()).matrix());
-  e.stiffness = gain.dot(s.w1.col(0)) / p_.input.position_scale;
+  e.stiffness = gain.dot(s.w1.col(0)) / scale;
   e.damping = gain.dot(s.w1.col(1)) / p_.input.velocity_scale;
   return e;
 }
 
 double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
-  const double S = e.force - target;             // (3)
+  const double S = e.force - target;  // (3)
+  // Contact-relative coordinates: latch, and learn only once they are known. The sample
+  // that latches is not learned (it was evaluated in the old coordinates).
+  if (p_.input.origin_force > 0.0 && !s.origin_latched) {
+    if (target > p_.input.origin_force && std::isfinite(e.x)) {
+      s.origin = e.x;
+      s.origin_latched = true;
+    }
+    return S;
+  }
+  if (p_.input.scale_force > 0.0 && !s.scale_latched) {
+    const double extent = e.x - Origin(s);
+    if (target > p_.input.scale_force && extent > 0.0 && std::isfinite(extent)) {
+      s.scale = p_.input.scale_factor * extent;
+      s.scale_latched = true;
+    }
+    return S;
+  }
+
   const double sign = S / (std::abs(S) + p_.sigma);  // (10)
   const double step = p_.alpha * sign * p_.law_dt;
   const double xx = std::max(e.input.squaredNorm(), kNormFloor);
-  const double tt = std::max(e.hidden.squaredNorm(), kNormFloor);
 
-  SmnnState next = s;
-  next.w1.noalias() -= (step / xx) * s.w2 * e.input.transpose();  // (6)
-  next.w2.noalias() -= (step / tt) * e.hidden;                    // (7)
+  InputWeights w1 = s.w1;
+  HiddenVector w2 = s.w2;
+  if (p_.hidden_rate != 0.0) {
+    const double rate = p_.hidden_rate * step / xx;
+    if (p_.hidden_slope) {
+      const HiddenVector slope = (1.0 - e.hidden.array().square()).matrix();
+      w1.noalias() -= (rate * s.w2.cwiseProduct(slope)) * e.input.transpose();  // (6')
+    } else {
+      w1.noalias() -= (rate * s.w2) * e.input.transpose();  // (6)
+    }
+  }
+  HiddenVector ph;  // P T_H (information metric)
+  double q = 0.0;   // T_Hᵀ P T_H
+  if (p_.metric == SmnnMetric::kEuclidean) {
+    const double tt = std::max(e.hidden.squaredNorm(), kNormFloor);
+    w2.noalias() -= (step / tt) * e.hidden;  // (7)
+  } else {
+    ph.noalias() = s.metric * e.hidden;
+    q = std::max(e.hidden.dot(ph), kNormFloor);
+    w2.noalias() -= (step / q) * ph;  // (7')
+  }
   if (p_.weight_bound > 0.0) {
     // Projection onto (15)-(16): ‖W1_i‖ ≤ B_W1, |w2_i| ≤ B_W2.
     for (int i = 0; i < p_.neurons; ++i) {
-      const double norm = next.w1.row(i).norm();
-      if (norm > p_.weight_bound) next.w1.row(i) *= p_.weight_bound / norm;
+      const double norm = w1.row(i).norm();
+      if (norm > p_.weight_bound) w1.row(i) *= p_.weight_bound / norm;
     }
-    next.w2 = next.w2.cwiseMax(-p_.weight_bound).cwiseMin(p_.weight_bound);
+    w2 = w2.cwiseMax(-p_.weight_bound).cwiseMin(p_.weight_bound);
   }
-  if (!std::isfinite(S) || !AllFinite(next)) {
+  if (!std::isfinite(S) || !AllFinite(w1, w2) || (p_.metric == SmnnMetric::kInformation && !ph.allFinite())) {
     ++s.nonfinite_events;
     return std::isfinite(S) ? S : 0.0;
   }
-  next.updates = s.updates + 1;
-  s = next;
+  s.w1 = w1;
+  s.w2 = w2;
+  if (p_.metric == SmnnMetric::kInformation) {
+    // RLS recursion of the metric (the rank-one update keeps P exactly symmetric);
+    // forgetting paused above the trace bound (anti-windup).
+    s.metric.noalias() -= (ph / (p_.forgetting + q)) * ph.transpose();
+    if (s.metric.trace() < p_.metric_trace_max * p_.neurons * p_.metric_init) s.metric /= p_.forgetting;
+  }
+  ++s.updates;
   return S;
 }
 

@@ -35,8 +35,9 @@ EnvironmentPtr LoadEnvironment(const nlohmann::json& j, const LoadOptions& optio
                                std::string_view path = "environment");
 //! Parses only an operator object (the `operator` key).
 OperatorParams LoadOperator(const nlohmann::json& j, std::string_view path = "operator");
-//! Parses only SMNN params (the `estimator.smnn` key).
-SmnnParams LoadSmnnParams(const nlohmann::json& j, std::string_view path = "estimator.smnn");
+//! Parses only SMNN params (the `estimator.smnn` key); missing keys keep `base`'s values.
+SmnnParams LoadSmnnParams(const nlohmann::json& j, std::string_view path = "estimator.smnn",
+                          const SmnnParams& base = IdentifyingSmnnParams());
 //! SMNN params as JSON, the inverse of LoadSmnnParams.
 nlohmann::json SmnnParamsToJson(const SmnnParams& p);
 

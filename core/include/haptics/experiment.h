@@ -20,7 +20,7 @@ namespace haptics {
 enum class LearnWhen { kAlways, kContact };
 
 struct EstimatorParams {
-  SmnnParams smnn;
+  SmnnParams smnn = IdentifyingSmnnParams();  //!< the paper's exact law: SmnnParams{}
   RlsParams rls;
   LearnWhen smnn_learn = LearnWhen::kAlways;  //!< SMNN learns every sample, or in contact only
   double contact_force = 0.05;                //!< contact detector: F̂s above this [N]
@@ -73,7 +73,8 @@ class Experiment {
 
   //! Live operator force for the `live` profile, effective from the next step.
   void SetLiveForce(double force) { state_.operator_input.live_force = force; }
-  //! Swaps the environment at a step boundary (no allocation: pointer swap).
+  //! Swaps the environment at a step boundary (no allocation: pointer swap). The
+  //! estimators start a new identification: SMNN weights, latches and RLS reset.
   void SetEnvironment(EnvironmentPtr environment);
   //! Replaces the operator profile and hand.
   void SetOperator(const OperatorParams& params);

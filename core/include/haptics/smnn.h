@@ -5,25 +5,57 @@
 //   (9)  NNF  = Σ_i w2_i τ_Hi                                            [N]
 //   (3)  S    = NNF − F_env        (F_env: the RFOB estimate F̂s online)  [N]
 //   (10) sign(S) = S / (|S| + σ)
-//   (6)  ẇ1_ij = −α sign(S) w2_i x_j / (XᵀX)
-//   (7)  ẇ2_i  = −α sign(S) τ_Hi / (T_Hᵀ T_H)
-//   (30) k = ∂NNF/∂x = Σ_i w2_i f'(a_i) w1_i,pos / position_scale        [N/m]
+//   (6)  ẇ1_ij = −α sign(S) w2_i x_j / (XᵀX)                  (× hidden_rate)
+//   (6') ẇ1_ij = −α sign(S) w2_i f'(a_i) x_j / (XᵀX)           (hidden_slope)
+//   (7)  ẇ2_i  = −α sign(S) τ_Hi / (T_Hᵀ T_H)                  (metric = kEuclidean)
+//   (7') ẇ2    = −α sign(S) P T_H / (T_Hᵀ P T_H)                (metric = kInformation)
+//   (30) k = ∂NNF/∂x = Σ_i w2_i f'(a_i) w1_i,pos / scale                 [N/m]
 //
-// Inputs X = [ (x − position_offset)/position_scale, ẋ/velocity_scale, (1) ]: the
-// normalization is part of the network, and (30) differentiates through it.
-// The optional bias input is 1. Both laws use the weights of the same instant.
+// Inputs X = [ (x − origin)/scale, ẋ/velocity_scale, (1) ]: the normalization is part
+// of the network, and (30) differentiates through it. The optional bias input is 1.
+// Both laws use the weights of the same instant. With the defaults every law and
+// input is exactly the paper's (origin = position_offset, scale = position_scale,
+// Euclidean normalization, hidden_rate 1).
 //
 // Time base. The laws are ODEs in time; they are integrated once per sample with
 // explicit Euler over `law_dt` seconds. With law_dt equal to the sample time the laws
 // run exactly as written in continuous time. Along (6)-(7) the output slews at
-//   dNNF/dt = −α sign(S) (1 + Σ_i w2_i² f'(a_i))          [N per law-second],
+//   dNNF/dt = −α sign(S) (1 + hidden_rate Σ_i w2_i² f'(a_i))   [N per law-second],
 // so α = 2.8 at law_dt = T = 0.1 ms moves NNF only a few N/s, slower than the
 // operator's force (~30 N/s). law_dt > T makes that rate explicit; inside the
 // boundary layer |S| < σ the per-sample gain α·law_dt·(1+G)/σ must stay below ~1
 // for the discrete law not to chatter.
 //
-// Guards. XᵀX and T_HᵀT_H are floored at 1e-12 (the paper divides by them; with
-// no bias input X = 0 is reachable). `weight_bound` > 0 projects each hidden row
+// Information metric (7'). (7) moves W2 along the minimum-Euclidean-norm direction
+// that changes NNF at the current input by −α sign(S) dt. Any direction d with
+// T_Hᵀd = 1 gives the same Ṡ, so the sliding condition (5) and the bound (11) are
+// unchanged; (7') takes the minimum-norm direction in the metric of the past hidden
+// outputs, P = (Σ λ^k T_H T_Hᵀ + λ^K/P0 I)⁻¹, updated by the recursive-least-squares
+// recursion P ← (P − P T_H T_Hᵀ P / (λ + T_HᵀPT_H)) / λ. Corrections then go where
+// past data does not pin the map, instead of shifting the whole map to fit the
+// present sample: with slowly moving inputs the Euclidean law tracks F̂s by
+// re-shifting weights and ∂NNF/∂x is arbitrary; (7') tracks and identifies. The
+// division by λ is skipped while tr P > metric_trace_max·n·P0 (anti-windup for long
+// runs in directions the data never excites). With the information metric the
+// output weights are the only fast learners; hidden_rate scales (6) (0 keeps W1 at its
+// random initial value: a random-feature network).
+//
+// Hidden slope (6'). (6) moves every hidden row by w2_i x_j whatever its neuron's
+// slope; the bound (13) on f' is what the convergence proof uses. Offline, over many
+// epochs, that keeps pushing saturated neurons further into saturation and the map
+// goes flat (∂NNF/∂x → 0). (6') weights the row by f'(a_i) = 1 − τ_i², the chain rule
+// of (8)-(9): ∂NNF/∂w1_ij = w2_i f'(a_i) x_j. Memorization uses it.
+//
+// Contact-relative coordinates (optional, no prior knowledge of surface or material).
+// origin_force > 0: the position origin is x at the first sample whose target exceeds
+// origin_force (contact detected from F̂s); scale_force > 0: the position unit is
+// scale_factor·(x − origin) at the first sample whose target exceeds scale_force (the
+// penetration that produced a reference force, so every material spans a comparable
+// input range). Learning starts once both are latched; the latched values live in the
+// state (Reset/Initial clears them).
+//
+// Guards. XᵀX, T_HᵀT_H and T_HᵀPT_H are floored at 1e-12 (the paper divides by them;
+// with no bias input X = 0 is reachable). `weight_bound` > 0 projects each hidden row
 // W1_i and each w2_i back onto the bounds B_W1, B_W2 of (15)-(16). An update that
 // makes any weight or the output non-finite is rejected: the last good weights stay
 // and `nonfinite_events` counts it.
@@ -41,12 +73,21 @@ inline constexpr int kMaxInputs = 3;
 using InputVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxInputs, 1>;
 using HiddenVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxNeurons, 1>;
 using InputWeights = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxNeurons, kMaxInputs>;
+using MetricMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxNeurons, kMaxNeurons>;
 
 struct InputScaling {
-  double position_offset = 0.0;  //!< subtracted from x [m]
-  double position_scale = 1e-3;  //!< x units per unit input [m]
+  double position_offset = 0.0;  //!< subtracted from x [m] (unless origin_force latches one)
+  double position_scale = 1e-3;  //!< x units per unit input [m] (unless scale_force latches one)
   double velocity_scale = 0.05;  //!< ẋ units per unit input [m/s]
   bool bias = true;              //!< append a constant input 1
+  double origin_force = 0.0;     //!< > 0: origin = x where the target first exceeds this [N]
+  double scale_force = 0.0;      //!< > 0: scale = scale_factor·(x − origin) where the target first exceeds this [N]
+  double scale_factor = 4.0;     //!< unit length per latched penetration [-]
+};
+
+enum class SmnnMetric {
+  kEuclidean,    //!< (7) as in the paper: T_H / (T_HᵀT_H)
+  kInformation,  //!< (7'): P T_H / (T_HᵀPT_H), P from the RLS recursion
 };
 
 struct SmnnParams {
@@ -56,15 +97,36 @@ struct SmnnParams {
   double init_weight = 1.0;   //!< initial weights uniform in [−init_weight, init_weight]
   double law_dt = 1e-4;       //!< Δt integrating (6)-(7) once per sample [s]
   double weight_bound = 0.0;  //!< B_W1 = B_W2 projection, 0 = off
+  SmnnMetric metric = SmnnMetric::kEuclidean;  //!< normalization of (7)
+  double hidden_rate = 1.0;        //!< multiplier on (6); 0 freezes W1 [-]
+  bool hidden_slope = false;       //!< (6'): weight (6) by f'(a_i)
+  double forgetting = 1.0;         //!< λ of the information metric, (0, 1] [-]
+  double metric_init = 3.0;        //!< P0: P starts at P0·I [-]
+  double metric_trace_max = 100.0; //!< forgetting paused while tr P > this·n·P0 [-]
   InputScaling input;
 
   int inputs() const { return input.bias ? 3 : 2; }
   void Validate(std::string_view path) const;
 };
 
+//! The contact-identifying configuration (see the header comment): Table I's n, α, σ and
+//! initial weights, the information metric with W1 fixed, contact-relative inputs.
+//! Measured on the gel/sponge/steel presets: k within ±10 % per penetration band.
+SmnnParams IdentifyingSmnnParams();
+
+//! The offline memorization configuration: Table I's α, σ and initial weights, the
+//! paper's Euclidean (7) with the hidden slope (6'), law_dt = 1 ms per presented
+//! sample, 26 neurons (Fig. 13). Memorize fits the input normalization to the data.
+SmnnParams MemorizationSmnnParams();
+
 struct SmnnState {
   InputWeights w1;           //!< W1 (n × p)
   HiddenVector w2;           //!< W2 (n × 1)
+  MetricMatrix metric;       //!< P (n × n), information metric only
+  double origin = 0.0;       //!< latched position origin [m] (origin_latched)
+  double scale = 0.0;        //!< latched position unit [m] (scale_latched)
+  bool origin_latched = false;
+  bool scale_latched = false;
   long long updates = 0;           //!< learning steps taken
   long long nonfinite_events = 0;  //!< rejected non-finite updates
 };
@@ -73,6 +135,7 @@ struct SmnnState {
 struct SmnnEval {
   InputVector input;    //!< X, normalized
   HiddenVector hidden;  //!< T_H
+  double x = 0.0;          //!< raw position the pass was made at [m]
   double force = 0.0;      //!< NNF [N]
   double stiffness = 0.0;  //!< ∂NNF/∂x [N/m]
   double damping = 0.0;    //!< ∂NNF/∂ẋ [N·s/m]
@@ -94,6 +157,9 @@ class Smnn {
   const SmnnParams& params() const { return p_; }
 
  private:
+  double Origin(const SmnnState& s) const { return s.origin_latched ? s.origin : p_.input.position_offset; }
+  double Scale(const SmnnState& s) const { return s.scale_latched ? s.scale : p_.input.position_scale; }
+
   SmnnParams p_;
 };
 
