@@ -129,7 +129,10 @@ function openStream() {
       state.conn = st;
       // After a server restart the list may have changed; while reconnecting, the
       // experiment may be gone for good (then refreshList switches to another one).
-      if (st === 'open') refreshAll();
+      if (st === 'open') {
+        refreshAll();
+        if (state.liveTouched && !$('live-box').disabled) sendLive();
+      }
       else if (st === 'reconnecting') refreshList().catch(() => {});
       renderStatus();
     },
@@ -361,8 +364,11 @@ $('btn-operator').addEventListener('click', async () => {
 
 // Live force: the slider sets the force continuously; the hold button applies the
 // hold force while pressed (pointer, touch or Space/Enter) and then returns to the
-// slider's. Messages are re-sent at 20 Hz while live so a reconnect picks them up.
+// slider's. The server keeps the last value, so a message goes out on each change
+// (and again after a reconnect), and only from a tab whose user touched the control:
+// a second tab watching the same experiment does not overwrite the force.
 function sendLive() {
+  state.liveTouched = true;
   const box = $('live-box');
   const f = state.holding ? parseValue($('hold-force').value) : state.liveForce;
   if (typeof f !== 'number') {
@@ -395,7 +401,6 @@ holdBtn.addEventListener('keydown', (e) => {
 holdBtn.addEventListener('keyup', (e) => { if (e.key === ' ' || e.key === 'Enter') { e.preventDefault(); hold(false); } });
 holdBtn.addEventListener('blur', () => hold(false));
 holdBtn.addEventListener('contextmenu', (e) => e.preventDefault());
-setInterval(() => { if (!$('live-box').disabled && state.conn === 'open') sendLive(); }, 50);
 
 // --- Estimator -------------------------------------------------------------------
 

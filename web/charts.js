@@ -27,14 +27,22 @@ export const COLUMNS = [
 const fmt = (digits) => (u, v) => (v == null ? '–' : v.toFixed(digits));
 const num = (v, d = 3) => (v == null || !Number.isFinite(v) ? '–' : v.toPrecision(d));
 
-// y ranges: padded like uPlot's own, but never wider than ±1e9 display units, so a
-// diverging value (a runaway estimate, a network environment that lets the slave fly
-// off) cannot make uPlot generate billions of ticks and freeze the page.
+// Scale ranges: padded like uPlot's own, but bounded on both sides, because uPlot's
+// tick loop (val += incr) never ends when the range is wider than ±1e9 (billions of
+// ticks: a runaway estimate, a slave flying off) or narrower than the floating-point
+// resolution at its magnitude (a signal that has settled to a constant, e.g. f_h of a
+// live force: 3 + 1e-16 === 3). Both froze the page before this.
 const LIMIT = 1e9;
-function safeRange(u, min, max) {
+export function safeRange(u, min, max) {
   let lo = Number.isFinite(min) ? Math.max(min, -LIMIT) : -1;
   let hi = Number.isFinite(max) ? Math.min(max, LIMIT) : 1;
   if (!(hi >= lo)) { lo = -1; hi = 1; }
+  const mag = Math.max(Math.abs(lo), Math.abs(hi));
+  if (hi - lo < 1e-6 * Math.max(mag, 1e-3)) {
+    const mid = (lo + hi) / 2, half = Math.max(0.01 * Math.abs(mid), 1e-3);
+    lo = mid - half;
+    hi = mid + half;
+  }
   return uPlot.rangeNum(lo, hi, 0.1, true);
 }
 

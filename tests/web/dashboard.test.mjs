@@ -143,6 +143,11 @@ async function main() {
   })();
   stopBeat = () => { beating = false; };
   const dash = (expr) => page.evaluate(expr);
+  // Full-page screenshots from the top (the sticky status bar stays where it belongs).
+  const shot = async (name) => {
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.screenshot({ path: join(artifacts, name), fullPage: true, timeout: 30_000 });
+  };
   const stats = () => dash(() => window.__dashboard.stats());
   const tail = (col, n) => page.evaluate(([c, k]) => window.__dashboard.window(c, k), [col, n]);
 
@@ -207,7 +212,7 @@ async function main() {
     figures.steel.f_h_range_N[0] > -2 && figures.steel.f_h_range_N[1] < 15 && Math.min(...fe) >= 0 && figures.steel.f_e_max_N < 15 && figures.steel.f_e_max_N > 5,
     `f_h ∈ [${figures.steel.f_h_range_N.map((v) => v.toFixed(2)).join(', ')}] N, max f_e ${figures.steel.f_e_max_N.toFixed(2)} N`);
   check('x_m and x_s plotted in mm (close to each other)', Math.abs(median(xm) - median(xs)) < 0.1, `median x_m ${median(xm).toFixed(4)} mm`);
-  await page.screenshot({ path: join(artifacts, 'steel.png'), fullPage: true });
+  await shot('steel.png');
 
   // --- 3. Frame time while streaming --------------------------------------------------
   await dash(() => window.__dashboard.resetPerf());
@@ -258,8 +263,7 @@ async function main() {
   check('then a memorized stiffness curve', curve.k.length > 10 && curve.k.every(Number.isFinite),
     `${curve.k.length} points over x ∈ [${curve.x[0].toFixed(3)}, ${curve.x.at(-1).toFixed(3)}] mm, median ${kMed.toFixed(1)} kN/m`);
   figures.memorized_curve_median_kN_per_m = kMed;
-  await page.locator('#chart-kx').scrollIntoViewIfNeeded();
-  await page.screenshot({ path: join(artifacts, 'memorized.png'), fullPage: true });
+  await shot('memorized.png');
 
   // Imitation: the memorized network becomes the environment.
   await page.click('#btn-imitate');
@@ -355,7 +359,7 @@ async function main() {
   check('non-numeric amplitude → message next to the field', msg.length > 0, msg);
   msg = await badValue('epochs -3', () => page.fill('#mem-epochs', '-3'), '#btn-memorize', '.field-error[data-error-for="epochs"]');
   check('negative epochs → message next to the field', msg.length > 0, msg);
-  await page.screenshot({ path: join(artifacts, 'errors.png'), fullPage: true });
+  await shot('errors.png');
   const after = (await rest('GET', '/experiments/web-steel')).body;
   const same = JSON.stringify(before.config) === JSON.stringify(after.config) && before.speed === after.speed;
   const rows0 = (await stats()).rows;
@@ -381,7 +385,7 @@ async function main() {
   const chartW = await narrow.evaluate(() => Math.max(...[...document.querySelectorAll('.uplot')].map((e) => e.getBoundingClientRect().right)));
   check('readable in a narrow window (no horizontal overflow, charts fit)', overflow <= 1 && chartW <= 420,
     `420 px viewport: scrollWidth − clientWidth = ${overflow}px, rightmost chart edge ${chartW.toFixed(0)} px`);
-  await narrow.screenshot({ path: join(artifacts, 'narrow.png'), fullPage: false, timeout: 30_000 });
+  await narrow.screenshot({ path: join(artifacts, 'narrow.png'), fullPage: true, timeout: 30_000 });
   await narrow.close();
 
   // --- 10. Reconnect after a server restart ------------------------------------------------
