@@ -27,18 +27,23 @@ void BM_ExperimentStep(benchmark::State& state, const char* material) {
 BENCHMARK_CAPTURE(BM_ExperimentStep, gel, "gel");
 BENCHMARK_CAPTURE(BM_ExperimentStep, steel, "steel");
 
-// The SMNN alone: forward pass (8)-(9), stiffness (30) and one learning step (6)-(7).
-void BM_SmnnEvaluateLearn(benchmark::State& state) {
-  const haptics::Smnn net(haptics::SmnnParams{});
+// The SMNN alone: forward pass (8)-(9), stiffness (30) and one learning step, for the
+// default identifying law and for the paper's exact law.
+void BM_SmnnEvaluateLearn(benchmark::State& state, haptics::SmnnParams params) {
+  const haptics::Smnn net(params);
   haptics::SmnnState w = net.Initial(1);
-  double x = 1.5e-3;
+  // Latch the contact coordinates of the identifying law (no-ops for the paper's).
+  net.Learn(w, net.Evaluate(w, 1.0e-3, 0.0), 0.1);
+  net.Learn(w, net.Evaluate(w, 1.2e-3, 0.0), 2.0);
+  double x = 1.2e-3;
   for (auto _ : state) {
     const haptics::SmnnEval e = net.Evaluate(w, x, 0.01);
-    benchmark::DoNotOptimize(net.Learn(w, e, 6.0));
+    benchmark::DoNotOptimize(net.Learn(w, e, 6e3 * (x - 1e-3)));
     x = 3e-3 - x;  // alternate between two points so learning never settles
   }
 }
-BENCHMARK(BM_SmnnEvaluateLearn);
+BENCHMARK_CAPTURE(BM_SmnnEvaluateLearn, identifying, haptics::IdentifyingSmnnParams());
+BENCHMARK_CAPTURE(BM_SmnnEvaluateLearn, paper, haptics::SmnnParams{});
 
 // 10 s of simulated time (100000 steps) from a fresh experiment.
 void BM_TenSecondRun(benchmark::State& state) {

@@ -1,5 +1,6 @@
 #include "haptics/smnn.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -10,7 +11,13 @@ namespace {
 
 constexpr double kNormFloor = 1e-12;  // floor of XᵀX, T_HᵀT_H and T_HᵀPT_H
 
-bool AllFinite(const InputWeights& w1, const HiddenVector& w2) { return w1.allFinite() && w2.allFinite(); }
+// tanh through one exp, 1 − 2/(e^{2a} + 1): about half the cost of std::tanh, and the
+// step's costliest call (one per neuron). |a| is clamped at 20, where tanh is 1 to
+// double precision, so e^{2a} cannot overflow; the absolute error is below 1e-16.
+double Tanh(double a) {
+  const double clamped = std::clamp(a, -20.0, 20.0);
+  return 1.0 - 2.0 / (std::exp(2.0 * clamped) + 1.0);
+}
 
 }  // namespace
 
@@ -92,7 +99,7 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
   e.input(0) = (x - Origin(s)) / scale;
   e.input(1) = v / p_.input.velocity_scale;
   if (p_.input.bias) e.input(2) = 1.0;
-  e.hidden = (s.w1 * e.input).array().tanh().matrix();  // (8)
+  e.hidden = (s.w1 * e.input).unaryExpr(&Tanh);          // (8)
   e.force = s.w2.dot(e.hidden);                           // (9)
   // (30) through the chain rule: ∂NNF/∂x = Σ w2_i (1 − τ_i²) w1_i0 / scale.
   const HiddenVector gain = s.w2.cwiseProduct((1.0 - e.hidden.array().square()).matrix());
@@ -125,9 +132,22 @@ double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
   const double step = p_.alpha * sign * p_.law_dt;
   const double xx = std::max(e.input.squaredNorm(), kNormFloor);
 
-  InputWeights w1 = s.w1;
+  // New weights are computed aside and committed only if finite.
   HiddenVector w2 = s.w2;
-  if (p_.hidden_rate != 0.0) {
+  HiddenVector ph;  // P T_H (information metric)
+  double q = 0.0;   // T_Hᵀ P T_H
+  if (p_.metric == SmnnMetric::kEuclidean) {
+    const double tt = std::max(e.hidden.squaredNorm(), kNormFloor);
+    w2.noalias() -= (step / tt) * e.hidden;  // (7)
+  } else {
+    ph.noalias() = s.metric.lazyProduct(e.hidden);  // coefficient-wise: n is small
+    q = std::max(e.hidden.dot(ph), kNormFloor);
+    w2.noalias() -= (step / q) * ph;  // (7')
+  }
+  const bool hidden_learns = p_.hidden_rate != 0.0;
+  InputWeights w1;
+  if (hidden_learns) {
+    w1 = s.w1;
     const double rate = p_.hidden_rate * step / xx;
     if (p_.hidden_slope) {
       const HiddenVector slope = (1.0 - e.hidden.array().square()).matrix();
@@ -136,35 +156,29 @@ double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
       w1.noalias() -= (rate * s.w2) * e.input.transpose();  // (6)
     }
   }
-  HiddenVector ph;  // P T_H (information metric)
-  double q = 0.0;   // T_Hᵀ P T_H
-  if (p_.metric == SmnnMetric::kEuclidean) {
-    const double tt = std::max(e.hidden.squaredNorm(), kNormFloor);
-    w2.noalias() -= (step / tt) * e.hidden;  // (7)
-  } else {
-    ph.noalias() = s.metric * e.hidden;
-    q = std::max(e.hidden.dot(ph), kNormFloor);
-    w2.noalias() -= (step / q) * ph;  // (7')
-  }
   if (p_.weight_bound > 0.0) {
     // Projection onto (15)-(16): ‖W1_i‖ ≤ B_W1, |w2_i| ≤ B_W2.
-    for (int i = 0; i < p_.neurons; ++i) {
+    for (int i = 0; hidden_learns && i < p_.neurons; ++i) {
       const double norm = w1.row(i).norm();
       if (norm > p_.weight_bound) w1.row(i) *= p_.weight_bound / norm;
     }
     w2 = w2.cwiseMax(-p_.weight_bound).cwiseMin(p_.weight_bound);
   }
-  if (!std::isfinite(S) || !AllFinite(w1, w2) || (p_.metric == SmnnMetric::kInformation && !ph.allFinite())) {
+  const bool finite = std::isfinite(S) && w2.allFinite() && (!hidden_learns || w1.allFinite()) &&
+                      (p_.metric == SmnnMetric::kEuclidean || ph.allFinite());
+  if (!finite) {
     ++s.nonfinite_events;
     return std::isfinite(S) ? S : 0.0;
   }
-  s.w1 = w1;
   s.w2 = w2;
+  if (hidden_learns) s.w1 = w1;
   if (p_.metric == SmnnMetric::kInformation) {
-    // RLS recursion of the metric (the rank-one update keeps P exactly symmetric);
-    // forgetting paused above the trace bound (anti-windup).
-    s.metric.noalias() -= (ph / (p_.forgetting + q)) * ph.transpose();
-    if (s.metric.trace() < p_.metric_trace_max * p_.neurons * p_.metric_init) s.metric /= p_.forgetting;
+    // RLS recursion of the metric, P ← (P − P T_H T_Hᵀ P / (λ + q)) / λ, in one pass;
+    // forgetting paused while the new trace exceeds its bound (anti-windup).
+    const HiddenVector gain = ph / (p_.forgetting + q);
+    const double trace = s.metric.trace() - gain.dot(ph);
+    const double forget = trace < p_.metric_trace_max * p_.neurons * p_.metric_init ? 1.0 / p_.forgetting : 1.0;
+    for (int j = 0; j < p_.neurons; ++j) s.metric.col(j) = (s.metric.col(j) - gain * ph(j)) * forget;
   }
   ++s.updates;
   return S;
