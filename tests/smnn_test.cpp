@@ -279,3 +279,104 @@ TEST(Smnn, ValidationNamesThePath) {
 
 }  // namespace
 }  // namespace haptics
+
+// ---- The identifying extensions: contact latches, information metric (7'), (6'). ----
+
+namespace haptics {
+namespace {
+
+// Feeds targets below, then above, the latch forces; returns the latched state.
+SmnnState Latched(const Smnn& net, double origin, double extent) {
+  SmnnState s = net.Initial(7);
+  net.Learn(s, net.Evaluate(s, origin - 1e-4, 0.0), 0.0);  // free space: nothing latches
+  EXPECT_FALSE(s.origin_latched);
+  net.Learn(s, net.Evaluate(s, origin, 0.0), 2.0 * net.params().input.origin_force);
+  net.Learn(s, net.Evaluate(s, origin + extent, 0.0), 2.0 * net.params().input.scale_force);
+  return s;
+}
+
+TEST(SmnnIdentifying, LatchesOriginAndScaleWithoutLearning) {
+  const Smnn net(IdentifyingSmnnParams());
+  const SmnnState initial = net.Initial(7);
+  const SmnnState s = Latched(net, 1.1e-3, 2e-4);
+  ASSERT_TRUE(s.origin_latched && s.scale_latched);
+  EXPECT_EQ(s.origin, 1.1e-3);
+  EXPECT_DOUBLE_EQ(s.scale, IdentifyingSmnnParams().input.scale_factor * 2e-4);
+  // The latching samples are not learned.
+  EXPECT_EQ(s.w1, initial.w1);
+  EXPECT_EQ(s.w2, initial.w2);
+  EXPECT_EQ(s.updates, 0);
+  // The input is now contact-relative: x = origin + scale maps to 1.
+  EXPECT_DOUBLE_EQ(net.Evaluate(s, s.origin + s.scale, 0.0).input(0), 1.0);
+}
+
+TEST(SmnnIdentifying, StiffnessEqualsFiniteDifferenceInLatchedCoordinates) {
+  const Smnn net(IdentifyingSmnnParams());
+  const SmnnState s = Latched(net, 1e-3, 1.5e-4);
+  const double h = 1e-6 * s.scale;
+  double worst = 0.0;
+  for (int i = 0; i <= 20; ++i) {
+    const double x = s.origin + s.scale * (-0.5 + 0.1 * i);
+    const double fd = (net.Evaluate(s, x + h, 0.0).force - net.Evaluate(s, x - h, 0.0).force) / (2 * h);
+    const double k = net.Evaluate(s, x, 0.0).stiffness;
+    worst = std::max(worst, std::abs(k - fd) / (s.w2.cwiseAbs().sum() / s.scale));
+  }
+  // Measured worst relative residual 4.2e-11; tolerance 5e-10, about 10x.
+  EXPECT_LT(worst, 5e-10);
+}
+
+// (7') moves NNF at the current input by exactly −α·law_dt·sign(S): T_Hᵀ Δw2 =
+// −step·T_HᵀPT_H / (T_HᵀPT_H). With W1 fixed there is no second-order term.
+TEST(SmnnIdentifying, InformationMetricStepIsExact) {
+  SmnnParams p = IdentifyingSmnnParams();
+  const Smnn net(p);
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  std::mt19937_64 rng(11);
+  double worst = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const double x = s.origin + s.scale * std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+    const double v = std::uniform_real_distribution<double>(-0.01, 0.01)(rng);
+    const double target = 6000.0 * (x - s.origin);
+    const SmnnEval before = net.Evaluate(s, x, v);
+    const double S = net.Learn(s, before, target);
+    const double expected = -p.alpha * p.law_dt * S / (std::abs(S) + p.sigma);
+    worst = std::max(worst, std::abs(net.Evaluate(s, x, v).force - before.force - expected));
+  }
+  // Measured worst residual 4.7e-16 N (rounding); tolerance 5e-15 N, about 10x.
+  EXPECT_LT(worst, 5e-15);
+  EXPECT_EQ(s.updates, 200);
+}
+
+// Forgetting without excitation would wind P up; the trace bound stops it.
+TEST(SmnnIdentifying, MetricTraceStaysBoundedWithoutExcitation) {
+  const SmnnParams p = IdentifyingSmnnParams();
+  const Smnn net(p);
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  const SmnnEval e = net.Evaluate(s, s.origin + 0.5 * s.scale, 0.0);
+  for (int i = 0; i < 100000; ++i) net.Learn(s, net.Evaluate(s, e.x, 0.0), 3.0);
+  const double bound = p.metric_trace_max * p.neurons * p.metric_init;
+  EXPECT_TRUE(s.metric.allFinite());
+  EXPECT_LE(s.metric.trace(), bound / p.forgetting);
+  // P stays symmetric to rounding.
+  EXPECT_LT((s.metric - s.metric.transpose()).cwiseAbs().maxCoeff(), 1e-9 * s.metric.cwiseAbs().maxCoeff());
+}
+
+// (6') to first order: ΔNNF = −step (1 + Σ w2_i² f'(a_i)²) (W2 part plus the hidden
+// rows weighted by their slope). A small law_dt keeps the second-order term small.
+TEST(SmnnIdentifying, HiddenSlopeStepMatchesFirstOrder) {
+  SmnnParams p = MemorizationSmnnParams();
+  p.law_dt = 1e-7;
+  const Smnn net(p);
+  SmnnState s = net.Initial(5);
+  const SmnnEval before = net.Evaluate(s, 1.3e-3, 0.02);
+  const double S = net.Learn(s, before, before.force + 1.0);
+  const double step = p.alpha * p.law_dt * S / (std::abs(S) + p.sigma);
+  const Eigen::ArrayXd slope = 1.0 - before.hidden.array().square();
+  const double gain = 1.0 + (net.Initial(5).w2.array().square() * slope.square()).sum();
+  const double change = net.Evaluate(s, 1.3e-3, 0.02).force - before.force;
+  // Measured relative residual 1.4e-8 (second order in the step); tolerance 1.5e-7.
+  EXPECT_NEAR(change, -step * gain, 1.5e-7 * std::abs(step * gain));
+}
+
+}  // namespace
+}  // namespace haptics
