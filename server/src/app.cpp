@@ -495,14 +495,10 @@ struct Routes {
     // Options, validated before anything starts.
     TrainOptions opts;
     std::string target = "fhat_s";
-    SmnnParams params;
-    {
-      json smnn = e->config.contains("estimator") && e->config["estimator"].contains("smnn")
-                      ? e->config["estimator"]["smnn"]
-                      : DefaultConfigJson()["estimator"]["smnn"];
-      smnn.erase("learn");
-      params = LoadSmnnParams(smnn, "smnn");
-    }
+    // The offline network (Fig. 13): MemorizationSmnnParams(), overridden by the body's
+    // "smnn" object; contact samples only unless "min_force" says otherwise.
+    SmnnParams params = MemorizationSmnnParams();
+    opts.min_force = 0.05;
     for (const auto& [k, v] : c.body.items()) {
       if (k == "epochs") {
         if (!v.is_number_integer()) throw ParamError(k, "expected an integer");
@@ -522,7 +518,7 @@ struct Routes {
         if (!v.is_number_unsigned()) throw ParamError(k, "expected a non-negative integer");
         opts.seed = v.get<std::uint64_t>();
       } else if (k == "smnn") {
-        params = LoadSmnnParams(v, "smnn");
+        params = LoadSmnnParams(v, "smnn", MemorizationSmnnParams());
       } else {
         throw ParamError(k, "unknown key (allowed: epochs, target, min_force, shuffle, seed, smnn)");
       }
