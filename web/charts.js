@@ -186,6 +186,8 @@ export class Charts {
         p.u.setData(data);
         this.setDataCalls++;
         this.points[p.id] = data[0].length;
+        // Without a hovering cursor, the legend shows the newest values.
+        if (data[0].length && !(p.u.cursor.left >= 0)) p.u.setLegend({ idx: data[0].length - 1 });
       }
     }
     // Stiffness over position: binned from the window, a few times per second.
