@@ -143,3 +143,24 @@ TEST(Plant, RejectsBadParamsNamingThePath) {
 
 }  // namespace
 }  // namespace haptics
+
+namespace haptics {
+namespace {
+
+// (23)-(26) against the plant's own equation of motion: for a motor with ΔM ≠ 0 and
+// ΔKt ≠ 0, Mn ẍ = Ktn I − F_dis holds with ẍ from one integration sub-step.
+TEST(TotalDisturbance, ClosesTheNominalModel) {
+  MotorParams p;
+  p.mass = 0.15;
+  p.kt = 10.0;
+  p.substeps = 1;
+  const double current = 0.4, resisting = 1.5;
+  const MotorState s0{1e-3, 0.02, 0.0};
+  const MotorState s1 = StepMotor(p, s0, current, [&](double, double) { return -resisting; }, 1e-4);
+  const double f_dis = TotalDisturbance(p, resisting, s0.v, s1.a, current);
+  // Exact algebra on doubles: measured residual 0 to 4e-16 N; tolerance 1e-13 N.
+  EXPECT_NEAR(p.mass_nominal * s1.a, p.kt_nominal * current - f_dis, 1e-13);
+}
+
+}  // namespace
+}  // namespace haptics

@@ -380,3 +380,15 @@ TEST(SmnnIdentifying, HiddenSlopeStepMatchesFirstOrder) {
 
 }  // namespace
 }  // namespace haptics
+
+namespace haptics {
+namespace {
+
+// (11): t_f ≤ |S(0)| / (α − B_Ḟ − n B_A B_W1 B_W2 B_ẋ), infinite when α is too small.
+TEST(SmnnConvergenceBound, MatchesEquation11) {
+  EXPECT_DOUBLE_EQ(ConvergenceTimeBound(2.0, 2.8, 0.5, 12, 1.0, 0.1, 0.1, 0.5), 2.0 / (2.8 - 0.5 - 12 * 0.005));
+  EXPECT_EQ(ConvergenceTimeBound(2.0, 2.8, 3.0, 12, 1.0, 1.0, 1.0, 1.0), std::numeric_limits<double>::infinity());
+}
+
+}  // namespace
+}  // namespace haptics

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "haptics/check.h"
@@ -58,6 +59,12 @@ SmnnParams IdentifyingSmnnParams() {
   p.input.scale_force = 1.0;
   p.input.scale_factor = 4.0;
   return p;
+}
+
+double ConvergenceTimeBound(double s0, double alpha, double b_force_rate, int neurons, double b_slope, double b_w1,
+                            double b_w2, double b_input_rate) {
+  const double margin = alpha - b_force_rate - neurons * b_slope * b_w1 * b_w2 * b_input_rate;
+  return margin > 0.0 ? std::abs(s0) / margin : std::numeric_limits<double>::infinity();
 }
 
 SmnnParams MemorizationSmnnParams() {

@@ -61,5 +61,16 @@ MotorState StepMotor(const MotorParams& p, MotorState s, double current, Externa
   return s;
 }
 
+//! (23)-(26): the total disturbance the DOB (27) estimates on a motor whose actual mass
+//! and force constant differ from the nominal ones [N]:
+//!   F_dis = F_L + ΔM ẍ − ΔKt I,  ΔM = Ma − Mn (25),  ΔKt = Kta − Ktn (26),
+//! with F_L = F_int + F_ext + F_coulomb + D ẋ (23) the load (F_int = 0 on this axis;
+//! F_ext here is the force resisting +x motion, −Fh on the master, +Fe on the slave).
+//! Then Mn ẍ = Ktn I − F_dis holds exactly.
+inline double TotalDisturbance(const MotorParams& p, double resisting_force, double v, double a, double current) {
+  const double load = resisting_force + FrictionForce(p.viscous, p.coulomb, p.coulomb_velocity, v);  // (23)
+  return load + (p.mass - p.mass_nominal) * a - (p.kt - p.kt_nominal) * current;                  // (24)
+}
+
 }  // namespace haptics
 

@@ -109,6 +109,12 @@ struct SmnnParams {
   void Validate(std::string_view path) const;
 };
 
+//! (11): the finite time within which S reaches 0 under (6)-(7), given the bounds
+//! (12)-(16) on ‖Ẋ‖, f', |Ḟ_env|, ‖W1_i‖ and |w2_i| [law-time s]. Infinite when α does
+//! not exceed B_Ḟenv + n B_A B_W1 B_W2 B_ẋ (the learning rate is not large enough).
+double ConvergenceTimeBound(double s0, double alpha, double b_force_rate, int neurons, double b_slope, double b_w1,
+                            double b_w2, double b_input_rate);
+
 //! The contact-identifying configuration (see the header comment): Table I's n, α, σ and
 //! initial weights, the information metric with W1 fixed, contact-relative inputs.
 //! Measured on the gel/sponge/steel presets: k within ±10 % per penetration band.
