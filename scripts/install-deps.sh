@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libboost1.81-dev nlohmann-json3-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3
+  chromium
 )
 
 missing=()
@@ -24,24 +25,17 @@ if [ "${#missing[@]}" -gt 0 ]; then
   $sudo_cmd apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-# --- Web dashboard (issue 4): Debian's Chromium for the browser tests, npm packages
-# (uPlot, playwright-core) from package-lock.json, and uPlot copied into web/vendor/
-# (git-ignored) so the server serves it. Node.js 20 and npm come with the machine.
-web_packages=(chromium)
-web_missing=()
-for p in "${web_packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || web_missing+=("$p")
-done
-if [ "${#web_missing[@]}" -gt 0 ]; then
-  echo "install-deps: installing ${web_missing[*]}" >&2
+# --- Web dashboard: npm packages (uPlot, playwright-core) from package-lock.json, and
+# uPlot copied into web/vendor/ (git-ignored) so the server serves it. Node.js and npm
+# are the machine's, else Debian's; Debian's chromium (above) runs the browser tests.
+repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+if ! command -v npm >/dev/null 2>&1; then
+  # A bare Debian 12 (the container's base) has neither: take Debian's.
+  echo "install-deps: installing nodejs npm" >&2
   sudo_cmd=""
   [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $sudo_cmd apt-get update -q
-  $sudo_cmd apt-get install -y -q --no-install-recommends "${web_missing[@]}"
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -q --no-install-recommends nodejs npm
 fi
-
-repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 if command -v npm >/dev/null 2>&1; then
   # npm ci only when node_modules is missing or older than the lock file.
   stamp="$repo_root/node_modules/.package-lock.json"
