@@ -10,6 +10,9 @@ packages=(
   python3
   chromium
 )
+# Node.js and npm: the machine's own where it has them (these machines carry Node 20),
+# else Debian's (a bare Debian 12, such as the container's base).
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -26,16 +29,9 @@ if [ "${#missing[@]}" -gt 0 ]; then
 fi
 
 # --- Web dashboard: npm packages (uPlot, playwright-core) from package-lock.json, and
-# uPlot copied into web/vendor/ (git-ignored) so the server serves it. Node.js and npm
-# are the machine's, else Debian's; Debian's chromium (above) runs the browser tests.
+# uPlot copied into web/vendor/ (git-ignored) so the server serves it; Debian's
+# chromium (above) runs the browser tests.
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-if ! command -v npm >/dev/null 2>&1; then
-  # A bare Debian 12 (the container's base) has neither: take Debian's.
-  echo "install-deps: installing nodejs npm" >&2
-  sudo_cmd=""
-  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -q --no-install-recommends nodejs npm
-fi
 if command -v npm >/dev/null 2>&1; then
   # npm ci only when node_modules is missing or older than the lock file.
   stamp="$repo_root/node_modules/.package-lock.json"
