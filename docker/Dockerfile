@@ -5,7 +5,10 @@
 FROM debian:12-slim AS build
 RUN apt-get update -q && apt-get install -y -q --no-install-recommends ca-certificates && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
-COPY scripts/install-deps.sh scripts/install-deps.sh
+# What install-deps.sh reads: itself, the npm lock for uPlot, and web/ to vendor it into.
+COPY scripts/ scripts/
+COPY package.json package-lock.json ./
+COPY web/ web/
 RUN bash scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DHAPTICS_BUILD_TESTS=OFF -DHAPTICS_BUILD_BENCHMARKS=OFF \
