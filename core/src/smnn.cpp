@@ -106,12 +106,25 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
   e.input(0) = (x - Origin(s)) / scale;
   e.input(1) = v / p_.input.velocity_scale;
   if (p_.input.bias) e.input(2) = 1.0;
-  e.hidden = (s.w1 * e.input).unaryExpr(&Tanh);          // (8)
-  e.force = s.w2.dot(e.hidden);                           // (9)
+  // Plain loops over the n used neurons: the storage has room for kMaxNeurons, and
+  // Eigen's kernels for sizes known only at run time cost more than the arithmetic.
+  const int n = p_.neurons;
+  e.hidden.resize(n);
+  double force = 0.0, dx = 0.0, dv = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double a = s.w1(i, 0) * e.input(0) + s.w1(i, 1) * e.input(1);
+    if (p_.input.bias) a += s.w1(i, 2);
+    const double tau = Tanh(a);                     // (8)
+    e.hidden(i) = tau;
+    force += s.w2(i) * tau;                         // (9)
+    const double gain = s.w2(i) * (1.0 - tau * tau);  // w2_i f'(a_i)
+    dx += gain * s.w1(i, 0);
+    dv += gain * s.w1(i, 1);
+  }
+  e.force = force;
   // (30) through the chain rule: ∂NNF/∂x = Σ w2_i (1 − τ_i²) w1_i0 / scale.
-  const HiddenVector gain = s.w2.cwiseProduct((1.0 - e.hidden.array().square()).matrix());
-  e.stiffness = gain.dot(s.w1.col(0)) / scale;
-  e.damping = gain.dot(s.w1.col(1)) / p_.input.velocity_scale;
+  e.stiffness = dx / scale;
+  e.damping = dv / p_.input.velocity_scale;
   return e;
 }
 
@@ -147,7 +160,14 @@ double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
     const double tt = std::max(e.hidden.squaredNorm(), kNormFloor);
     w2.noalias() -= (step / tt) * e.hidden;  // (7)
   } else {
-    ph.noalias() = s.metric.lazyProduct(e.hidden);  // coefficient-wise: n is small
+    const int n = p_.neurons;
+    ph.resize(n);
+    for (int i = 0; i < n; ++i) ph(i) = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double h = e.hidden(j);
+      const double* column = s.metric.data() + static_cast<std::ptrdiff_t>(j) * n;
+      for (int i = 0; i < n; ++i) ph(i) += column[i] * h;
+    }
     q = std::max(e.hidden.dot(ph), kNormFloor);
     w2.noalias() -= (step / q) * ph;  // (7')
   }
@@ -185,7 +205,12 @@ double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
     const HiddenVector gain = ph / (p_.forgetting + q);
     const double trace = s.metric.trace() - gain.dot(ph);
     const double forget = trace < p_.metric_trace_max * p_.neurons * p_.metric_init ? 1.0 / p_.forgetting : 1.0;
-    for (int j = 0; j < p_.neurons; ++j) s.metric.col(j) = (s.metric.col(j) - gain * ph(j)) * forget;
+    const int n = p_.neurons;
+    for (int j = 0; j < n; ++j) {
+      double* column = s.metric.data() + static_cast<std::ptrdiff_t>(j) * n;
+      const double pj = ph(j);
+      for (int i = 0; i < n; ++i) column[i] = (column[i] - gain(i) * pj) * forget;
+    }
   }
   ++s.updates;
   return S;
