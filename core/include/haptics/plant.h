@@ -29,7 +29,7 @@ struct MotorParams {
   double viscous = 0.5;            //!< D, viscous friction [N·s/m]
   double coulomb = 0.05;           //!< Fc, Coulomb friction [N]
   double coulomb_velocity = 1e-3;  //!< v_c, width of the smoothed sign [m/s]
-  int substeps = 4;                //!< plant sub-steps per sample [-]
+  int substeps = 2;                //!< plant sub-steps per sample [-]
 
   void Validate(std::string_view path) const;
 };
