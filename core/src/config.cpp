@@ -24,7 +24,6 @@ class ObjectReader {
   ObjectReader(const json& j, std::string path) : j_(j), path_(std::move(path)) {
     if (!j_.is_object()) throw ParamError(path_, "expected an object, got " + TypeName(j_));
   }
-  ~ObjectReader() = default;
 
   const std::string& path() const { return path_; }
   std::string At(std::string_view key) const { return JoinPath(path_, key); }

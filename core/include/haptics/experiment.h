@@ -20,7 +20,7 @@ namespace haptics {
 enum class LearnWhen { kAlways, kContact };
 
 struct EstimatorParams {
-  SmnnParams smnn = IdentifyingSmnnParams();  //!< the paper's exact law: SmnnParams{}
+  SmnnParams smnn = IdentifyingSmnnParams();  //!< see smnn.h; SmnnParams{} is the paper's exact law
   RlsParams rls;
   LearnWhen smnn_learn = LearnWhen::kAlways;  //!< SMNN learns every sample, or in contact only
   double contact_force = 0.05;                //!< contact detector: F̂s above this [N]
