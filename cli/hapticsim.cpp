@@ -128,6 +128,11 @@ int Run(const Args& args) {
   int last_percent = -1;
   for (long long i = 0; i < steps; ++i) {
     const haptics::TelemetryRecord& r = experiment.Step();
+    if (experiment.faulted()) {
+      out << buffer;
+      throw ParamError("", "the loop diverged at t = " + haptics::FormatNumber(experiment.time()) +
+                                  " s: the configuration is unstable (" + out_path + " ends there)");
+    }
     if (i % decimate == 0) haptics::AppendCsvRow(buffer, r);
     if (buffer.size() > (1 << 20)) {
       out << buffer;

@@ -165,3 +165,34 @@ TEST(Experiment, RejectsInvalidConfig) {
 
 }  // namespace
 }  // namespace haptics
+
+namespace haptics {
+namespace {
+
+// An unstable configuration (force gain 1000 (m/s²)/N on steel) diverges: the fault
+// is caught at the step where the state would go non-finite, the last good record is
+// kept, stepping stops, and Reset() clears it.
+TEST(ExperimentFault, DivergenceStopsAtTheLastGoodState) {
+  nlohmann::json j = DefaultConfigJson();
+  j["controller"]["kf"] = 1000;
+  j["environment"] = {{"type", "preset"}, {"name", "steel"}};
+  Experiment e(LoadExperimentConfig(j));
+  long long steps = 0;
+  while (!e.faulted() && steps < 100000) {
+    e.Step();
+    ++steps;
+  }
+  ASSERT_TRUE(e.faulted()) << "expected this configuration to diverge";
+  const TelemetryRecord last = e.state().last;
+  for (double v : ToValues(last)) EXPECT_TRUE(std::isfinite(v));
+  const long long at = e.state().step;
+  e.Step();
+  EXPECT_EQ(e.state().step, at);
+  EXPECT_EQ(ToValues(e.Step()), ToValues(last));
+  e.Reset();
+  EXPECT_FALSE(e.faulted());
+  EXPECT_EQ(e.state().step, 0);
+}
+
+}  // namespace
+}  // namespace haptics

@@ -86,6 +86,7 @@ void Experiment::SetOperator(const OperatorParams& params) {
 
 const TelemetryRecord& Experiment::Step() {
   ExperimentState& st = state_;
+  if (st.fault) return st.last;
   const double T = config_.sample_time;
   const double t = st.step * T;
   const MotorParams& plant = config_.plant;
@@ -109,10 +110,11 @@ const TelemetryRecord& Experiment::Step() {
   const double i_s = (plant.mass_nominal * ref.slave + fdis_s) / plant.kt_nominal;
 
   // 4. Observers see the currents they will apply over this sample.
-  dob_.Update(st.dob_m, i_m, master.v);
-  dob_.Update(st.dob_s, i_s, slave.v);
-  rfob_.Update(st.rfob_m, i_m, master.v);
-  rfob_.Update(st.rfob_s, i_s, slave.v);
+  ObserverState dob_m = st.dob_m, dob_s = st.dob_s, rfob_m = st.rfob_m, rfob_s = st.rfob_s;
+  dob_.Update(dob_m, i_m, master.v);
+  dob_.Update(dob_s, i_s, slave.v);
+  rfob_.Update(rfob_m, i_m, master.v);
+  rfob_.Update(rfob_s, i_s, slave.v);
 
   // 5. Estimators on the slave's sample: SMNN (3)-(10), (30), and the RLS baseline.
   const bool in_contact = fhat_s > config_.estimator.contact_force;
@@ -125,11 +127,27 @@ const TelemetryRecord& Experiment::Step() {
   // 6. Plants over [t, t + T]: operator force held on the master, environment in the
   //    loop of every slave sub-step.
   const Contact contact = env.Evaluate(slave.x, slave.v);
-  st.master = StepMotor(plant, master, i_m, [f_h](double, double) { return f_h; }, T);
-  st.slave = StepMotor(plant, slave, i_s, [&env](double x, double v) { return -env.Evaluate(x, v).force; }, T);
+  const MotorState master_next = StepMotor(plant, master, i_m, [f_h](double, double) { return f_h; }, T);
+  const MotorState slave_next =
+      StepMotor(plant, slave, i_s, [&env](double x, double v) { return -env.Evaluate(x, v).force; }, T);
+
+  // 7. Commit, unless the loop diverged: then keep the last good state and stop.
+  const double check = master_next.x + master_next.v + slave_next.x + slave_next.v + dob_m.z + dob_s.z + rfob_m.z +
+                       rfob_s.z + i_m + i_s + f_h;
+  const bool in_travel = std::abs(master_next.x) <= kTravelLimit && std::abs(slave_next.x) <= kTravelLimit;
+  if (!std::isfinite(check) || !in_travel) {
+    st.fault = true;
+    return st.last;
+  }
+  st.master = master_next;
+  st.slave = slave_next;
+  st.dob_m = dob_m;
+  st.dob_s = dob_s;
+  st.rfob_m = rfob_m;
+  st.rfob_s = rfob_s;
   ++st.step;
 
-  // 7. Telemetry of this sample.
+  // 8. Telemetry of this sample.
   TelemetryRecord& r = st.last;
   r.t = t;
   r.x_m = master.x;

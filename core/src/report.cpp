@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "haptics/check.h"
 #include "haptics/config.h"
 #include "haptics/memorize.h"
 
@@ -35,8 +36,13 @@ RunOutput Run(const ExperimentConfig& config, double duration) {
   const long long steps = std::llround(duration / config.sample_time);
   RunOutput out;
   out.records.reserve(static_cast<std::size_t>(steps));
-  for (long long i = 0; i < steps; ++i) out.records.push_back(experiment.Step());
+  for (long long i = 0; i < steps; ++i) {
+    const TelemetryRecord& r = experiment.Step();
+    if (experiment.faulted()) break;
+    out.records.push_back(r);
+  }
   out.nonfinite_events = experiment.state().smnn.nonfinite_events;
+  out.fault = experiment.faulted();
   return out;
 }
 
@@ -134,6 +140,10 @@ ReproductionReport Reproduce(const nlohmann::json& base, double duration,
     j["environment"] = {{"type", "preset"}, {"name", m.name}, {"surface", surface}};
     const ExperimentConfig config = LoadExperimentConfig(j);
     const RunOutput run = Run(config, duration);
+    if (run.fault) {
+      throw ParamError("", m.name + ": the loop diverged at t = " + FormatNumber(run.records.size() * config.sample_time) +
+                               " s; the configuration is unstable");
+    }
     RunScore score = ScoreRun(run.records, m.edges, m.thirds);
     score.name = m.name;
     score.paper_k = PaperStiffness(m.name);

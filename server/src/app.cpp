@@ -979,7 +979,7 @@ json App::StatusJson(const Entry& e) const {
   const double speed = e.speed.load();
   return {{"type", "status"},
           {"experiment", e.id},
-          {"state", e.running.load() ? "running" : "paused"},
+          {"state", s.fault.load() ? "fault" : e.running.load() ? "running" : "paused"},
           {"t", s.sim_time.load()},
           {"speed", speed},
           {"fast", e.fast.load()},

@@ -142,6 +142,7 @@ void RtLoop::ApplyFromRT(Command& c) noexcept {
       s->exp->Reset();
       s->rt_due = 0;
       s->sim_time.store(0, std::memory_order_relaxed);
+      s->fault.store(false, std::memory_order_relaxed);
       AddRelaxed<long long>(s->reset_count, 1);
       break;
     case T::kSetSpeed:
@@ -166,6 +167,7 @@ void RtLoop::ApplyFromRT(Command& c) noexcept {
       std::swap(s->exp, c.experiment);
       s->rt_due = 0;
       s->sim_time.store(0, std::memory_order_relaxed);
+      s->fault.store(false, std::memory_order_relaxed);
       AddRelaxed<long long>(s->reset_count, 1);
       returned_.push(c);
       break;
@@ -195,8 +197,9 @@ void RtLoop::StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) 
   }
   std::int64_t t0 = now;
   long long done = 0;
-  while (steps < 0 ? t0 < budget_end : done < steps) {
+  while (!s.exp->faulted() && (steps < 0 ? t0 < budget_end : done < steps)) {
     const TelemetryRecord& r = s.exp->Step();
+    if (s.exp->faulted()) break;  // the step was discarded; nothing to publish
     const std::int64_t t1 = MonotonicNs();
     st.step_ns.AddFromRT(t1 - t0);
     if (!s.ring.push(RtRecord{r, t1})) AddRelaxed<long long>(st.ring_drops, 1);
@@ -207,6 +210,7 @@ void RtLoop::StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) 
   AddRelaxed<std::int64_t>(st.running_wall_ns, elapsed);
   AddRelaxed<std::int64_t>(st.running_sim_ns, static_cast<std::int64_t>(static_cast<double>(done) * T * 1e9));
   s.sim_time.store(s.exp->time(), std::memory_order_relaxed);
+  s.fault.store(s.exp->faulted(), std::memory_order_relaxed);
   // Sim/wall ratio over a window of about one second.
   s.rt_window_steps += done;
   const std::int64_t window = now - s.rt_window_start_ns;

@@ -83,6 +83,7 @@ struct Slot {
   SlotStats stats;
   std::atomic<bool> running{false};     //!< mirror of the RT state for readers
   std::atomic<double> sim_time{0};      //!< mirror of exp->time() for readers [s]
+  std::atomic<bool> fault{false};       //!< mirror of exp->faulted(): the loop diverged, stepping stopped
   std::atomic<long long> reset_count{0};
 
   // RT-only state.

@@ -19,6 +19,10 @@ namespace haptics {
 
 enum class LearnWhen { kAlways, kContact };
 
+//! Travel of each motor [m]: a state beyond it is a diverged loop (a fault), as a real
+//! device's end stops would trip.
+inline constexpr double kTravelLimit = 1.0;
+
 struct EstimatorParams {
   SmnnParams smnn = IdentifyingSmnnParams();  //!< see smnn.h; SmnnParams{} is the paper's exact law
   RlsParams rls;
@@ -59,6 +63,10 @@ struct ExperimentState {
   SmnnState smnn;
   RlsState rls;
   TelemetryRecord last;
+  //! A plant or observer state went non-finite, or a motor left its travel of
+  //! ±kTravelLimit (an unstable configuration): the step that caused it was discarded
+  //! and stepping has stopped until Reset().
+  bool fault = false;
 };
 
 class Experiment {
@@ -66,8 +74,10 @@ class Experiment {
   explicit Experiment(ExperimentConfig config);
 
   //! Advances one sample and returns its telemetry. Real-time safe: no allocation,
-  //! no locks, no I/O.
+  //! no locks, no I/O. After a fault it returns the last good record unchanged.
   const TelemetryRecord& Step();
+  //! True once the loop has diverged (see ExperimentState::fault).
+  bool faulted() const { return state_.fault; }
   //! Back to t = 0 with the initial weights of `seed`.
   void Reset();
 

@@ -48,9 +48,10 @@ struct RunScore {
 struct RunOutput {
   std::vector<TelemetryRecord> records;
   long long nonfinite_events = 0;  //!< SMNN updates rejected during the run
+  bool fault = false;              //!< the loop diverged; records end at the last good step
 };
 
-//! Runs an experiment for `duration` seconds and returns every record.
+//! Runs an experiment for `duration` seconds (or until it faults) and returns every record.
 RunOutput Run(const ExperimentConfig& config, double duration);
 
 //! Scores a run. `band_edges` are the interior band boundaries in penetration [m];
