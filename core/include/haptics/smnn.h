@@ -117,7 +117,8 @@ double ConvergenceTimeBound(double s0, double alpha, double b_force_rate, int ne
 
 //! The contact-identifying configuration (see the header comment): Table I's n, α, σ and
 //! initial weights, the information metric with W1 fixed, contact-relative inputs.
-//! Measured on the gel/sponge/steel presets: k within ±10 % per penetration band.
+//! Measured on the gel/sponge/steel presets (hapticsim reproduce, seeds 1-10): k within
+//! ±12.2 % of the truth in every penetration band.
 SmnnParams IdentifyingSmnnParams();
 
 //! The offline memorization configuration: Table I's α, σ and initial weights, the
