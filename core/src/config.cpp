@@ -196,11 +196,15 @@ Profile LoadProfile(const json& j, const std::string& path) {
   return profile;
 }
 
+// `allow_learn`: the `learn` key of estimator.smnn belongs to the online use of the
+// network (LoadEstimator reads it), not to the network's params.
+SmnnParams LoadSmnnParamsImpl(const json& j, std::string_view path, bool allow_learn, const SmnnParams& base);
+
 EstimatorParams LoadEstimator(const json& j) {
   ObjectReader r(j, "estimator");
   EstimatorParams e;
   r.Number("contact_force", e.contact_force);
-  e.smnn = LoadSmnnParams(r.Object("smnn"), "estimator.smnn", e.smnn);
+  e.smnn = LoadSmnnParamsImpl(r.Object("smnn"), "estimator.smnn", /*allow_learn=*/true, e.smnn);
   {
     // `learn` belongs to the online use of the network, not to the network itself.
     const json& smnn = r.Object("smnn");
@@ -264,7 +268,7 @@ SmnnParams LoadSmnnParamsImpl(const json& j, std::string_view path, bool allow_l
     in.Number("scale_factor", p.input.scale_factor);
     in.RejectUnknown();
   }
-  if (allow_learn) r.Has("learn");  // read by LoadEstimator
+  if (allow_learn) r.Has("learn");  // accepted here, read by LoadEstimator
   r.RejectUnknown();
   p.Validate(path);
   return p;
@@ -273,7 +277,7 @@ SmnnParams LoadSmnnParamsImpl(const json& j, std::string_view path, bool allow_l
 }  // namespace
 
 SmnnParams LoadSmnnParams(const json& j, std::string_view path, const SmnnParams& base) {
-  return LoadSmnnParamsImpl(j, path, path == "estimator.smnn", base);
+  return LoadSmnnParamsImpl(j, path, /*allow_learn=*/false, base);
 }
 
 json SmnnParamsToJson(const SmnnParams& p) {
