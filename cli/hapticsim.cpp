@@ -8,6 +8,9 @@
 //   hapticsim curve --model model.json [--from P --to P --points N]
 //   hapticsim score [--config FILE] [--set path=value ...] --duration S [--bands thirds|P1,P2,...]
 //                   [--window S] [--json] [--quiet]
+//   hapticsim sweep --grid PATH=VALUES ... [--config FILE] [--set path=value ...] --duration S
+//                   --out FILE.csv|FILE.json [--jobs N] [--shard I/N | --shard-from-env] [--progress] [--quiet]
+//   hapticsim sweep-merge OUT IN...
 //
 // run writes CSV, or MCAP when the output file name ends in ".mcap".
 // Exit code 0 on success, 2 on bad input with a one-line message naming what is wrong,
@@ -31,6 +34,7 @@
 #include "haptics/telemetry_mcap.h"
 
 #include "args.h"
+#include "sweep.h"
 
 namespace {
 
@@ -52,7 +56,11 @@ constexpr const char* kUsage =
     "                     --out model.json\n"
     "  hapticsim curve --model model.json [--from P --to P --points N]\n"
     "  hapticsim score [--config FILE] [--set path=value ...] --duration S [--bands thirds|P1,P2,...]\n"
-    "                  [--window S] [--json] [--quiet]\n";
+    "                  [--window S] [--json] [--quiet]\n"
+    "  hapticsim sweep --grid PATH=VALUES ... [--config FILE] [--set path=value ...] --duration S\n"
+    "                  --out FILE.csv|FILE.json [--jobs N] [--shard I/N | --shard-from-env] [--progress]\n"
+    "                  [--quiet]     (VALUES: a JSON list [1,2.8,5] or an integer range 1..10)\n"
+    "  hapticsim sweep-merge OUT IN...\n";
 
 // The telemetry file of a run: CSV rows buffered in 1 MiB writes, or MCAP chunks.
 class RunOutput {
@@ -304,6 +312,8 @@ int main(int argc, char** argv) {
       return Score(Parse(argc, argv, {{"config", true}, {"set", true}, {"duration", true}, {"bands", true},
                                       {"window", true}, {"json", false}, {"quiet", false}}));
     }
+    if (command == "sweep") return hapticsim::Sweep(argc, argv);
+    if (command == "sweep-merge") return hapticsim::SweepMerge(argc, argv);
     if (command == "curve") {
       return Curve(Parse(argc, argv, {{"model", true}, {"from", true}, {"to", true}, {"points", true}}));
     }

@@ -21,6 +21,7 @@ add_library(haptics_sim
   src/rls.cpp
   src/score.cpp
   src/smnn.cpp
+  src/sweep_grid.cpp
 )
 target_include_directories(haptics_sim PUBLIC include)
 # no_json/ shadows nlohmann's headers with an #error for this library's own sources.
@@ -33,6 +34,7 @@ add_library(haptics_io
   src/json_reader.cpp
   src/model_file.cpp
   src/report.cpp
+  src/sweep.cpp
   src/telemetry.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp
 )

@@ -15,6 +15,8 @@ add_executable(core_tests
   rls_test.cpp
   score_test.cpp
   smnn_test.cpp
+  sweep_grid_test.cpp
+  sweep_test.cpp
 )
 target_link_libraries(core_tests PRIVATE haptics_core GTest::gtest GTest::gtest_main)
 target_compile_options(core_tests PRIVATE ${HAPTICS_WARNINGS})
@@ -29,6 +31,7 @@ gtest_discover_tests(mcap_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI end to end: exit codes and outputs (tests/cli_test.sh).
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:hapticsim> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.sh $<TARGET_FILE:hapticsim>)
 
 # Fuzz smoke: the libFuzzer harnesses (fuzz/) built with clang in build-fuzz/ by
 # scripts/fuzz.sh, then a short run of each; the full 1 M-execution runs are
