@@ -15,6 +15,7 @@ add_executable(core_tests
   rls_test.cpp
   score_test.cpp
   smnn_test.cpp
+  smnn_kernel_test.cpp
   sweep_grid_test.cpp
   sweep_test.cpp
 )

@@ -6,19 +6,12 @@
 #include <random>
 
 #include "haptics/check.h"
+#include "smnn_kernel.h"
 
 namespace haptics {
 namespace {
 
 constexpr double kNormFloor = 1e-12;  // floor of XᵀX, T_HᵀT_H and T_HᵀPT_H
-
-// tanh through one exp, 1 − 2/(e^{2a} + 1): about half the cost of std::tanh, and the
-// step's costliest call (one per neuron). |a| is clamped at 20, where tanh is 1 to
-// double precision, so e^{2a} cannot overflow; the absolute error is below 1e-16.
-double Tanh(double a) {
-  const double clamped = std::clamp(a, -20.0, 20.0);
-  return 1.0 - 2.0 / (std::exp(2.0 * clamped) + 1.0);
-}
 
 }  // namespace
 
@@ -86,7 +79,16 @@ SmnnParams MemorizationSmnnParams() {
   return p;
 }
 
-Smnn::Smnn(const SmnnParams& params, std::string_view path) : p_(params) { p_.Validate(path); }
+Smnn::Smnn() : kernels_(&detail::SelectSmnnKernels(SmnnIsa::kBaseline)) {}
+
+Smnn::Smnn(const SmnnParams& params, std::string_view path, SmnnIsa isa)
+    : p_(params), kernels_(&detail::SelectSmnnKernels(isa)) {
+  p_.Validate(path);
+}
+
+SmnnIsa Smnn::isa() const {
+  return kernels_ == &detail::SelectSmnnKernels(SmnnIsa::kBaseline) ? SmnnIsa::kBaseline : SmnnIsa::kAvx2;
+}
 
 SmnnState Smnn::Initial(std::uint64_t seed) const {
   // Uniform doubles from the top 53 bits of mt19937_64, whose output sequence the C++
@@ -106,6 +108,7 @@ SmnnState Smnn::Initial(std::uint64_t seed) const {
   for (int i = 0; i < p_.neurons; ++i) s.w2(i) = uniform();
   if (p_.metric == SmnnMetric::kInformation) {
     s.metric = MetricMatrix::Identity(p_.neurons, p_.neurons) * p_.metric_init;
+    s.metric_rows = s.metric;
   }
   return s;
 }
@@ -118,37 +121,14 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
   e.input(0) = (x - Origin(s)) / scale;
   e.input(1) = v / p_.input.velocity_scale;
   if (p_.input.bias) e.input(2) = 1.0;
-  // Plain loops over the n used neurons: the storage has room for kMaxNeurons, and
-  // Eigen's kernels for sizes known only at run time cost more than the arithmetic.
   const int n = p_.neurons;
   e.hidden.resize(n);
-  double force = 0.0, dx = 0.0, dv = 0.0;
-  HiddenVector& g = e.slope_x;  // ∂τ_i/∂x·scale = f'(a_i) w1_i,x
-  g.resize(n);
-  for (int i = 0; i < n; ++i) {
-    double a = s.w1(i, 0) * e.input(0) + s.w1(i, 1) * e.input(1);
-    if (p_.input.bias) a += s.w1(i, 2);
-    const double tau = Tanh(a);                     // (8)
-    e.hidden(i) = tau;
-    force += s.w2(i) * tau;                         // (9)
-    const double slope = 1.0 - tau * tau;           // f'(a_i)
-    g(i) = slope * s.w1(i, 0);
-    const double gain = s.w2(i) * slope;
-    dx += gain * s.w1(i, 0);
-    dv += gain * s.w1(i, 1);
-  }
-  e.force = force;
-  if (p_.metric == SmnnMetric::kInformation) {
-    // gᵀPg over the used block of the column-major metric.
-    double gpg = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double* column = s.metric.data() + static_cast<std::ptrdiff_t>(j) * n;
-      double pg = 0.0;
-      for (int i = 0; i < n; ++i) pg += column[i] * g(i);
-      gpg += g(j) * pg;
-    }
-    e.stiffness_var = gpg / (scale * scale);
-  }
+  e.slope_x.resize(n);
+  const bool information = p_.metric == SmnnMetric::kInformation;
+  const detail::ForwardSums sums = kernels_->forward(s, n, p_.input.bias, information, e);
+  e.force = sums.force;
+  if (information) e.stiffness_var = sums.gpg / (scale * scale);
+  const double dx = sums.dx, dv = sums.dv;
   // (30) through the chain rule: ∂NNF/∂x = Σ w2_i (1 − τ_i²) w1_i0 / scale.
   e.stiffness = dx / scale;
   e.damping = dv / p_.input.velocity_scale;
@@ -178,14 +158,8 @@ double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
     const double tt = std::max(e.hidden.squaredNorm(), kNormFloor);
     w2.noalias() -= (step / tt) * e.hidden;  // (7)
   } else {
-    const int n = p_.neurons;
-    ph.resize(n);
-    for (int i = 0; i < n; ++i) ph(i) = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double h = e.hidden(j);
-      const double* column = s.metric.data() + static_cast<std::ptrdiff_t>(j) * n;
-      for (int i = 0; i < n; ++i) ph(i) += column[i] * h;
-    }
+    ph.resize(p_.neurons);
+    kernels_->times(s, p_.neurons, e.hidden.data(), ph.data());
     q = std::max(e.hidden.dot(ph), kNormFloor);
     w2.noalias() -= (step / q) * ph;  // (7')
   }
@@ -227,20 +201,13 @@ double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
       // P ← P − ε/(λ(1 + q)) (PT_H)(PT_H)ᵀ, ε = λ − (1 − λ)/q.
       const double epsilon = lambda - (1.0 - lambda) / q;
       const double c = epsilon / (lambda * (1.0 + q));
-      for (int j = 0; j < n; ++j) {
-        double* column = s.metric.data() + static_cast<std::ptrdiff_t>(j) * n;
-        const double cj = c * ph(j);
-        for (int i = 0; i < n; ++i) column[i] -= ph(i) * cj;
-      }
+      HiddenVector cph = c * ph;
+      kernels_->update(s, n, ph.data(), cph.data(), 1.0);
     } else {
       const HiddenVector gain = ph / (lambda + q);
       const double trace = s.metric.trace() - gain.dot(ph);
       const double forget = trace < p_.metric_trace_max * n * p_.metric_init ? 1.0 / lambda : 1.0;
-      for (int j = 0; j < n; ++j) {
-        double* column = s.metric.data() + static_cast<std::ptrdiff_t>(j) * n;
-        const double pj = ph(j);
-        for (int i = 0; i < n; ++i) column[i] = (column[i] - gain(i) * pj) * forget;
-      }
+      kernels_->update(s, n, gain.data(), ph.data(), forget);
     }
   }
   // σ_S²: the a-priori residual's recent variance, and the learning activity |Δk| =

@@ -98,6 +98,7 @@ using InputVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxInputs, 1>;
 using HiddenVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxNeurons, 1>;
 using InputWeights = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxNeurons, kMaxInputs>;
 using MetricMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxNeurons, kMaxNeurons>;
+using MetricRows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, kMaxNeurons, kMaxNeurons>;
 
 struct InputScaling {
   double position_offset = 0.0;  //!< subtracted from x [m] (unless origin_force latches one)
@@ -170,6 +171,7 @@ struct SmnnState {
   InputWeights w1;           //!< W1 (n × p)
   HiddenVector w2;           //!< W2 (n × 1)
   MetricMatrix metric;       //!< P (n × n), information metric only
+  MetricRows metric_rows;    //!< the same P stored row by row (gᵀP reads rows, P T_H columns)
   double origin = 0.0;       //!< latched position origin [m] (origin_latched)
   double scale = 0.0;        //!< latched position unit [m] (scale_latched)
   bool origin_latched = false;
@@ -205,10 +207,19 @@ struct SmnnEval {
   HiddenVector slope_x;        //!< g·scale: f'(a_i) w1_i,x
 };
 
+//! Instruction set of the per-sample kernels. Every choice gives bit-identical results
+//! (same operations in the same order, no fused multiply-add); kAuto takes AVX2 when the
+//! CPU has it, kAvx2 falls back to the baseline where it does not.
+enum class SmnnIsa { kAuto, kBaseline, kAvx2 };
+
+namespace detail {
+struct SmnnKernels;
+}
+
 class Smnn {
  public:
-  Smnn() = default;
-  explicit Smnn(const SmnnParams& params, std::string_view path = "estimator.smnn");
+  Smnn();
+  explicit Smnn(const SmnnParams& params, std::string_view path = "estimator.smnn", SmnnIsa isa = SmnnIsa::kAuto);
 
   //! Weights uniform in [−init_weight, init_weight] from a SplitMix/mt19937_64 stream.
   SmnnState Initial(std::uint64_t seed) const;
@@ -222,6 +233,8 @@ class Smnn {
   StiffnessEstimate Identify(SmnnState& s, const SmnnEval& e, bool in_contact) const;
 
   const SmnnParams& params() const { return p_; }
+  //! The kernels in use (kBaseline or kAvx2).
+  SmnnIsa isa() const;
 
  private:
   double Origin(const SmnnState& s) const { return s.origin_latched ? s.origin : p_.input.position_offset; }
@@ -232,6 +245,7 @@ class Smnn {
   bool Latch(SmnnState& s, const SmnnEval& e, double target) const;
 
   SmnnParams p_;
+  const detail::SmnnKernels* kernels_;
 };
 
 //! A trained network: structure plus weights, immutable once built (memorized model,
