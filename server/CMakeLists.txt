@@ -12,7 +12,9 @@ add_library(haptics_server_lib STATIC
   src/foxglove_session.cpp
   src/handlers_experiments.cpp
   src/handlers_info.cpp
+  src/handlers_jobs.cpp
   src/handlers_models.cpp
+  src/handlers_sweeps.cpp
   src/http_session.cpp
   src/jobs.cpp
   src/listener.cpp

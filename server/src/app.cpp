@@ -69,6 +69,8 @@ App::App(ServerConfig config)
   AddInfoRoutes(router_, services_);
   AddExperimentRoutes(router_, services_);
   AddModelRoutes(router_, services_);
+  AddJobRoutes(router_, services_);
+  AddSweepRoutes(router_, services_);
   experiments_.Create(CreateRequest{.id = "default"});
 }
 

@@ -3,7 +3,7 @@
 // reverse, writing every recording on the way out.
 //
 // Threads: the real-time thread (rt_loop.h) steps experiments; the publisher thread
-// (publisher.h) drains, records and broadcasts; job workers (jobs.h) memorize; the I/O
+// (publisher.h) drains, records and broadcasts; job workers (jobs.h) memorize and sweep; the I/O
 // thread (net.h) runs sessions and calls Handle and the stream functions below.
 #pragma once
 

@@ -14,12 +14,20 @@ using nlohmann::json;
 
 namespace {
 
+// What a memorize job trains: the recording as CSV, the target column, the network
+// and options.
+struct MemorizeSpec {
+  std::string target = "fhat_s";
+  SmnnParams params;
+  TrainOptions options;
+};
+
 // The memorize body: {"epochs", "target", "min_force", "shuffle", "seed", "smnn"}. The
 // offline network (Fig. 13) is MemorizationSmnnParams(), overridden by "smnn"; only
 // contact samples count unless "min_force" says otherwise.
-JobSpec ReadMemorize(const json& body) {
+MemorizeSpec ReadMemorize(const json& body) {
   ObjectReader r(body, "");
-  JobSpec spec;
+  MemorizeSpec spec;
   spec.params = MemorizationSmnnParams();
   spec.options.min_force = 0.05;
   r.Integer("epochs", spec.options.epochs, 1, 10000);
@@ -30,6 +38,31 @@ JobSpec ReadMemorize(const json& body) {
   if (r.Has("smnn")) spec.params = LoadSmnnParams(r.Object("smnn"), "smnn", MemorizationSmnnParams());
   r.RejectUnknown();
   return spec;
+}
+
+// The job: trains on the recording's copy, reporting each epoch, and stores the model
+// in the experiment when done.
+JobSpec MemorizeJob(Experiments& ex, const std::string& id, MemorizeSpec m, std::string csv) {
+  JobSpec job;
+  job.kind = "memorize";
+  job.view = {{"experiment", id}, {"epoch", 0}, {"epochs", m.options.epochs}, {"rms_error", 0.0}};
+  job.done_view = {{"model", "/api/v1/experiments/" + id + "/model"}};
+  job.run = [&ex, id, m = std::move(m), csv = std::move(csv)](JobContext& context) -> json {
+    Dataset ds = DatasetFromCsv(csv, m.target, "recording");
+    ds.name = id;
+    const TrainResult res = Memorize(m.params, {ds}, m.options, [&](const EpochReport& r) {
+      context.Progress(static_cast<double>(r.epoch) / m.options.epochs, {{"epoch", r.epoch}, {"rms_error", r.rms_error}});
+      return !context.cancelled();
+    });
+    if (context.cancelled()) return nullptr;
+    ex.SetModel(id, ModelToJson(res.model, {{"experiment", id},
+                                            {"job", context.id()},
+                                            {"target", m.target},
+                                            {"rows", ds.x.size()},
+                                            {"epochs", res.history.size()}}));
+    return nullptr;
+  };
+  return job;
 }
 
 HttpError NoModel(const std::string& id) {
@@ -44,24 +77,17 @@ void AddModelRoutes(Router& router, const Services& s) {
   router.Add({"POST", "/api/v1/experiments/{id}/memorize", "Train a network on the recording (a job)",
               [&ex, &jobs](RouteContext& c) {
                 const auto rec = ex.RecordingOf(c.id);  // 404 first
-                JobSpec spec = ReadMemorize(c.body);
+                MemorizeSpec spec = ReadMemorize(c.body);
                 const auto rows = rec->Rows();
                 if (rows.size() < 10) {
                   throw HttpError(409, "empty-recording", "the recording has fewer than 10 rows; start the experiment first");
                 }
-                spec.experiment = c.id;
-                spec.csv = RecordingCsv(rows);
-                spec.on_done = [&ex, id = c.id](json model) { ex.SetModel(id, std::move(model)); };
-                const json view = jobs.Submit(std::move(spec));
+                const json view = jobs.Submit(MemorizeJob(ex, c.id, std::move(spec), RecordingCsv(rows)));
                 HttpResponse r = JsonResponse(view, 202);
                 r.headers.emplace_back("Location", "/api/v1/jobs/" + view["id"].get<std::string>());
                 return r;
               },
               202, true});
-  router.Add({"GET", "/api/v1/jobs/{id}", "A memorize job and its progress",
-              [&jobs](RouteContext& c) { return JsonResponse(jobs.View(c.id)); }});
-  router.Add({"DELETE", "/api/v1/jobs/{id}", "Cancel a memorize job (a finished one stays as it is)",
-              [&jobs](RouteContext& c) { return JsonResponse(jobs.Cancel(c.id)); }});
   router.Add({"GET", "/api/v1/experiments/{id}/model", "The experiment's memorized network", [&ex](RouteContext& c) {
                 auto model = ex.ModelOf(c.id);
                 if (!model) throw NoModel(c.id);

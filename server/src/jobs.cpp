@@ -2,6 +2,9 @@
 
 #include <pthread.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "problem.h"
 
 namespace haptics::server {
@@ -19,16 +22,28 @@ std::string_view JobStateName(JobState s) {
   return "unknown";
 }
 
-struct Jobs::Job {
+struct JobContext::Job {
   std::string id;
   JobSpec spec;
-  // Guarded by Jobs::mu_ (state, error); progress is written by the worker.
+  // Guarded by Jobs::mu_.
   JobState state = JobState::kQueued;
   std::string error;
+  double progress = 0;
+  json result;
   std::atomic<bool> cancel{false};
-  std::atomic<int> epoch{0};
-  std::atomic<double> rms{0};
 };
+
+const std::string& JobContext::id() const { return job_.id; }
+
+bool JobContext::cancelled() const { return job_.cancel.load(); }
+
+const std::atomic<bool>& JobContext::cancel_flag() const { return job_.cancel; }
+
+void JobContext::Progress(double fraction, const json& fields) {
+  std::lock_guard lock(jobs_.mu_);
+  job_.progress = std::clamp(std::isfinite(fraction) ? fraction : 0.0, 0.0, 1.0);
+  job_.spec.view.update(fields);
+}
 
 Jobs::Jobs(int workers, int max_pending, int max_kept)
     : workers_(workers), max_pending_(max_pending), max_kept_(max_kept) {}
@@ -55,16 +70,14 @@ void Jobs::Shutdown() {
 }
 
 json Jobs::ViewOf(const Job& j) {
-  const int epochs = j.spec.options.epochs;
-  json out = {{"id", j.id},
-              {"experiment", j.spec.experiment},
-              {"state", JobStateName(j.state)},
-              {"epoch", j.epoch.load()},
-              {"epochs", epochs},
-              {"progress", j.state == JobState::kDone ? 1.0 : epochs ? static_cast<double>(j.epoch.load()) / epochs : 0.0},
-              {"rms_error", j.rms.load()}};
+  json out = {{"id", j.id}, {"kind", j.spec.kind}, {"state", JobStateName(j.state)},
+              {"progress", j.state == JobState::kDone ? 1.0 : j.progress}};
+  out.update(j.spec.view);
   if (!j.error.empty()) out["error"] = j.error;
-  if (j.state == JobState::kDone) out["model"] = "/api/v1/experiments/" + j.spec.experiment + "/model";
+  if (j.state == JobState::kDone) {
+    out.update(j.spec.done_view);
+    if (!j.result.is_null()) out["result"] = "/api/v1/jobs/" + j.id + "/result";
+  }
   return out;
 }
 
@@ -73,7 +86,7 @@ json Jobs::Submit(JobSpec spec) {
   int pending = 0;
   for (const auto& [id, j] : jobs_) pending += j->state == JobState::kQueued || j->state == JobState::kRunning;
   if (pending >= max_pending_) {
-    throw HttpError(429, "busy", "at most " + std::to_string(max_pending_) + " memorize jobs wait or run at once");
+    throw HttpError(429, "busy", "at most " + std::to_string(max_pending_) + " jobs wait or run at once");
   }
   auto job = std::make_shared<Job>();
   job->id = "job-" + std::to_string(next_++);
@@ -91,6 +104,18 @@ json Jobs::View(const std::string& id) {
   return ViewOf(*it->second);
 }
 
+json Jobs::Result(const std::string& id) {
+  std::lock_guard lock(mu_);
+  const auto it = jobs_.find(id);
+  if (it == jobs_.end()) throw HttpError(404, "not-found", "no job \"" + id + "\"", "id");
+  const Job& j = *it->second;
+  if (j.state == JobState::kQueued || j.state == JobState::kRunning) {
+    throw HttpError(409, "not-finished", "job \"" + id + "\" is " + std::string(JobStateName(j.state)), "id");
+  }
+  if (j.result.is_null()) throw HttpError(404, "no-result", "job \"" + id + "\" has no result", "id");
+  return j.result;
+}
+
 json Jobs::Cancel(const std::string& id) {
   std::lock_guard lock(mu_);
   const auto it = jobs_.find(id);
@@ -100,7 +125,7 @@ json Jobs::Cancel(const std::string& id) {
   if (j.state == JobState::kQueued) {  // never started: finished now
     j.state = JobState::kCancelled;
     std::erase(queue_, it->second);
-    j.spec.csv.clear();
+    j.spec.run = nullptr;  // what it captured (a recording's copy) is no longer needed
     finished_.push_back(j.id);
     PruneLocked();
   }
@@ -138,23 +163,11 @@ void Jobs::Work() {
 void Jobs::Run(Job& job) {
   JobState end = JobState::kDone;
   std::string error;
+  json result;
   try {
-    Dataset ds = DatasetFromCsv(job.spec.csv, job.spec.target, "recording");
-    ds.name = job.spec.experiment;
-    const TrainResult res = Memorize(job.spec.params, {ds}, job.spec.options, [&](const EpochReport& r) {
-      job.epoch = r.epoch;
-      job.rms = r.rms_error;
-      return !job.cancel.load();
-    });
-    if (job.cancel.load()) {
-      end = JobState::kCancelled;
-    } else if (job.spec.on_done) {
-      job.spec.on_done(ModelToJson(res.model, {{"experiment", job.spec.experiment},
-                                               {"job", job.id},
-                                               {"target", job.spec.target},
-                                               {"rows", ds.x.size()},
-                                               {"epochs", res.history.size()}}));
-    }
+    JobContext context(*this, job);
+    result = job.spec.run(context);
+    if (job.cancel.load()) end = JobState::kCancelled;
   } catch (const std::exception& e) {
     end = JobState::kFailed;
     error = e.what();
@@ -162,8 +175,8 @@ void Jobs::Run(Job& job) {
   std::lock_guard lock(mu_);
   job.state = end;
   job.error = std::move(error);
-  job.spec.csv = std::string();  // the copy of the recording is no longer needed
-  job.spec.on_done = nullptr;
+  if (end == JobState::kDone) job.result = std::move(result);
+  job.spec.run = nullptr;  // what it captured is no longer needed
   finished_.push_back(job.id);
   PruneLocked();
 }

@@ -24,7 +24,7 @@ struct Limits {
   int ws_frame_rows = 1000;              //!< a telemetry frame is sent once it holds this many rows
   double ws_rows_per_s = 20000;          //!< telemetry rows per wall-clock second per client, at most
   double ws_idle_timeout_s = 30;         //!< WebSocket idle (ping unanswered) timeout [s]
-  int max_jobs = 2;                      //!< memorize jobs queued or running at once (worker threads)
+  int max_jobs = 2;                      //!< jobs (memorize, sweep) queued or running at once (worker threads)
   int kept_jobs = 64;                    //!< finished jobs kept for GET /jobs/{id}
 };
 

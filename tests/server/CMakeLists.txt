@@ -44,3 +44,9 @@ foreach(t depth crosssite stall memory slowloris jobs token http)
 endforeach()
 # Timing and memory figures of one server: not beside another test's real-time loop.
 set_tests_properties(server_hardening_stall server_hardening_memory PROPERTIES RUN_SERIAL TRUE)
+
+# Parameter sweeps through the API: result = hapticsim sweep's JSON, progress, cancel,
+# validation naming fields, the grid's cap (tests/server/sweep_test.py).
+add_test(NAME server_sweep
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py $<TARGET_FILE:haptic-server> $<TARGET_FILE:hapticsim>)
+set_tests_properties(server_sweep PROPERTIES TIMEOUT 180 LABELS server)
