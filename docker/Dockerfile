@@ -1,5 +1,6 @@
-# haptic-server container demo. A thin shell around the same scripts the
-# README and CI use: scripts/install-deps.sh installs the Debian packages, CMake builds.
+# haptic-server container demo, with hapticsim for batch runs (docker/k8s/sweep-job.yaml).
+# A thin shell around the same scripts the README and CI use: scripts/install-deps.sh
+# installs the Debian packages, CMake builds.
 #   docker compose -f docker/compose.yaml up --build     → http://127.0.0.1:8080/
 # Stage 1: build on Debian 12 with the project's install script.
 FROM debian:12-slim AS build
@@ -12,7 +13,7 @@ COPY web/ web/
 RUN bash scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DHAPTICS_BUILD_TESTS=OFF -DHAPTICS_BUILD_BENCHMARKS=OFF \
- && cmake --build build --parallel 2 --target haptic-server
+ && cmake --build build --parallel 2 --target haptic-server hapticsim
 
 # Stage 2: runtime libraries only, non-root user.
 FROM debian:12-slim
@@ -22,6 +23,7 @@ RUN apt-get update -q \
  && useradd --system --uid 10001 --home-dir /app --shell /usr/sbin/nologin haptics
 WORKDIR /app
 COPY --from=build /src/build/server/haptic-server /app/haptic-server
+COPY --from=build /src/build/cli/hapticsim /app/hapticsim
 COPY --from=build /src/config /app/config
 COPY --from=build /src/web /app/web
 RUN mkdir -p /app/recordings && chown haptics /app/recordings

@@ -1,6 +1,7 @@
 # docker compose -f docker/compose.yaml up --build   then open http://127.0.0.1:8080/
 services:
   haptic-server:
+    image: haptic-impedance-lab:1.0.0   # also the image of docker/k8s/sweep-job.yaml
     build:
       context: ..
       dockerfile: docker/Dockerfile

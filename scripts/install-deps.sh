@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libboost1.81-dev libboost-url1.81-dev nlohmann-json3-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libzstd-dev zlib1g-dev
-  python3
+  python3 python3-yaml
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
   chromium
 )

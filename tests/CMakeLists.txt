@@ -33,6 +33,11 @@ gtest_discover_tests(mcap_tests DISCOVERY_TIMEOUT 60)
 # The CLI end to end: exit codes and outputs (tests/cli_test.sh).
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:hapticsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.sh $<TARGET_FILE:hapticsim>)
+# docker/k8s/sweep-job.yaml: YAML, consistent with the Dockerfile, its arguments run shard by shard.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME k8s_sweep_job
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifest_test.py $<TARGET_FILE:hapticsim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(k8s_sweep_job PROPERTIES TIMEOUT 300)
 
 # Fuzz smoke: the libFuzzer harnesses (fuzz/) built with clang in build-fuzz/ by
 # scripts/fuzz.sh, then a short run of each; the full 1 M-execution runs are

@@ -59,6 +59,11 @@ done
 grep -q "9/9 points" "$tmp/progress" && pass "--progress bar" || fail "--progress bar: $(cat "$tmp/progress")"
 "$sim" sweep "${grid[@]}" --jobs 2 --out "$tmp/p.csv" 2>"$tmp/progress"
 [ ! -s "$tmp/progress" ] && pass "no bar off a TTY" || fail "bar off a TTY: $(cat "$tmp/progress")"
+"$sim" sweep "${grid[@]}" --jobs 2 --progress --quiet --out "$tmp/p.csv" 2>"$tmp/progress"
+[ ! -s "$tmp/progress" ] && pass "--quiet over --progress" || fail "--quiet --progress: $(cat "$tmp/progress")"
+# On a terminal (script(1), util-linux, gives the command a pseudo-terminal) it is on by default.
+script -qec "$(printf '%q ' "$sim" sweep "${grid[@]}" --jobs 2 --out "$tmp/p.csv")" /dev/null >"$tmp/tty" </dev/null
+grep -q "sweep: \[#*\] 9/9 points" "$tmp/tty" && pass "bar on a TTY" || fail "bar on a TTY: $(cat "$tmp/tty")"
 
 # Shards I/N merged give the unsharded file byte for byte, CSV and JSON, N below, at and
 # above the grid's 9 points; --shard-from-env reads the Indexed Job's variables.
@@ -109,6 +114,7 @@ expect_error "overlapping paths" "--grid environment.k: overlaps --grid environm
 expect_error "--set on a grid path" "--set seed: is swept by --grid seed" "$sim" sweep --grid seed=1..2 --set seed=4 --duration 1
 # Points 50-99 are out of range: nothing runs, although the first 50 points are fine.
 expect_error "bad later points" "estimator.smnn.alpha: -1 is out of range.*grid point 50: estimator.smnn.alpha=-1, seed=1\)" "$sim" sweep --grid 'estimator.smnn.alpha=[2,-1]' --grid seed=1..50 --duration 60
+expect_error "duration over 600 s" "--duration: 601 is out of range" "$sim" sweep --grid seed=1..2 --duration 601
 expect_error "too large" "more than 100000" "$sim" sweep --grid seed=1..100001 --duration 1
 expect_error "bad shard" "--shard: the shard index 3 must be in \[0, 2\]" "$sim" sweep --grid seed=1..2 --duration 1 --shard 3/3
 expect_error "shard env unset" "HAPTICS_SWEEP_SHARDS: is not set" env -u HAPTICS_SWEEP_SHARDS "$sim" sweep --grid seed=1..2 --duration 1 --shard-from-env

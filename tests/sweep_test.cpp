@@ -145,6 +145,38 @@ TEST(SweepCsv, HeaderCellsAndQuoting) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
 }
 
+// Before 0.5 s nothing counts as contact: NaN percentiles and a null t_identify are
+// empty cells, in JSON null.
+TEST(SweepCsv, NaNAndNullAreEmptyCells) {
+  SweepSpec spec = SmallSweep();
+  spec.duration = 0.3;
+  spec.grid = SweepGrid({ParseGridAxis("seed=[1]")});
+  const std::vector<SweepRow> rows = RunSweep(spec, {0, 1}, 1);
+  ASSERT_TRUE(std::isnan(rows[0].figures["smnn.k_err_p50"].get<double>()));
+  const std::string csv = SweepCsv(spec, rows);
+  const auto cells = [](const std::string& line) {
+    std::vector<std::string> out(1);
+    for (const char c : line) {
+      if (c == ',') {
+        out.emplace_back();
+      } else {
+        out.back().push_back(c);
+      }
+    }
+    return out;
+  };
+  const std::vector<std::string> header = cells(csv.substr(0, csv.find('\n')));
+  const std::vector<std::string> row = cells(csv.substr(csv.find('\n') + 1, csv.size() - csv.find('\n') - 2));
+  ASSERT_EQ(header.size(), row.size());
+  for (const char* name : {"smnn.k_err_p50", "rls.k_err_p90", "smnn.t_identify_s", "diverged_at_s"}) {
+    const auto at = std::find(header.begin(), header.end(), name) - header.begin();
+    EXPECT_EQ(row[static_cast<std::size_t>(at)], "") << name;
+  }
+  EXPECT_EQ(row[3], "1");  // the seed
+  const json doc = json::parse(SweepJson(spec, rows).dump());
+  EXPECT_TRUE(doc["rows"][0]["figures"]["smnn.k_err_p50"].is_null());
+}
+
 std::vector<SweepPart> Shards(const SweepSpec& spec, long long n, bool as_json) {
   std::vector<SweepPart> parts;
   for (long long i = 0; i < n; ++i) {

@@ -84,6 +84,7 @@ def main(server, hapticsim):
         bad({"grid": grid, "duration": 1, "colour": "red"}, "colour", "unknown key")
         bad({"grid": [{"path": "seed", "range": [1, 20]}, {"path": "estimator.smnn.alpha", "range": [1, 21]}],
              "duration": 1}, "grid[1]", "exceed 400 points")
+        bad({"grid": [{"path": f"plant.mass{i}", "values": [1]} for i in range(9)], "duration": 1}, "grid", "at most 8 axes")
         bad({"grid": [{"path": "seed", "range": [1, 100]}], "duration": 30}, "duration", "exceed 2400 simulated seconds")
         status, _, data = s.req("POST", "/api/v1/sweeps", raw=b'{"grid": [{"path": "seed", "values": [1e999]}], "duration": 1}',
                                 token="s3cret-token")

@@ -21,3 +21,12 @@ if(NODE_EXECUTABLE AND TARGET haptic-server)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(web_effective_config PROPERTIES TIMEOUT 150 LABELS web)
 endif()
+
+# The sweeps page: a sweep job from the page, its table and chart against the job's
+# result, bad grids refused next to their field, cancel, ?job=ID.
+if(NODE_EXECUTABLE AND TARGET haptic-server)
+  add_test(NAME web_sweeps
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweeps.test.mjs $<TARGET_FILE:haptic-server> ${PROJECT_SOURCE_DIR}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(web_sweeps PROPERTIES TIMEOUT 150 LABELS web)
+endif()
