@@ -1,7 +1,8 @@
 // hapticsim: headless command-line runs of the haptic loop.
 //
 //   hapticsim run [--config FILE] [--set path=value ...] --duration S --out FILE.csv|FILE.mcap [--decimate N] [--quiet]
-//   hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--json] [--quiet]
+//   hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--epochs E] [--json]
+//                       [--figures DIR] [--quiet]
 //   hapticsim memorize --data FILE.csv[:shift_m] ... --epochs E [--neurons N] [--target fhat_s|f_e]
 //                      [--set memorize.KEY=value ...] [--min-force F] [--no-shuffle] [--seed N]
 //                      --out model.json [--quiet]
@@ -30,8 +31,10 @@
 #include "haptics/check.h"
 #include "haptics/config.h"
 #include "haptics/memorize.h"
+#include "haptics/paper_figures.h"
 #include "haptics/report.h"
 #include "haptics/telemetry_mcap.h"
+#include "paper_report.h"
 
 #include "args.h"
 #include "sweep.h"
@@ -50,7 +53,8 @@ constexpr const char* kUsage =
     "usage:\n"
     "  hapticsim run [--config FILE] [--set path=value ...] --duration S --out FILE.csv|FILE.mcap\n"
     "                [--decimate N] [--quiet]\n"
-    "  hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--json] [--quiet]\n"
+    "  hapticsim reproduce [--config FILE] [--set path=value ...] [--duration S] [--epochs E] [--json]\n"
+    "                      [--figures DIR] [--quiet]\n"
     "  hapticsim memorize --data FILE.csv[:shift_m] ... --epochs E [--neurons N] [--target fhat_s|f_e]\n"
     "                     [--set memorize.KEY=value ...] [--min-force F] [--no-shuffle] [--seed N]\n"
     "                     --out model.json\n"
@@ -133,13 +137,25 @@ int Run(const Args& args) {
   return 0;
 }
 
+// --figures DIR also writes each figure's CSV and the offline HTML report (paper_report.h).
 int Reproduce(const Args& args) {
   const double duration = args.Number("duration", 4.0, 1.0, 600.0);
+  const int epochs = static_cast<int>(args.Integer("epochs", haptics::kMemorizationEpochs, 1, 100000));
   const bool quiet = args.flags.count("quiet");
-  const haptics::ReproductionReport report =
-      haptics::Reproduce(ConfigJson(args), duration, [&](const std::string& name) {
+  const json config = ConfigJson(args);
+  haptics::ReproductionRecords records;
+  const haptics::ReproductionReport report = haptics::Reproduce(
+      config, duration,
+      [&](const std::string& name) {
         if (!quiet) std::fprintf(stderr, "reproduce: %s\n", name.c_str());
-      });
+      },
+      epochs, args.Has("figures") ? &records : nullptr);
+  if (args.Has("figures")) {
+    const auto tables = haptics::PaperFigureTables(report, records);
+    const json effective = haptics::ToJson(haptics::LoadExperimentConfig(config));
+    hapticsim::WritePaperFigures(args.Get("figures"), haptics::PaperFiguresJson(effective, duration, epochs, report, tables),
+                                 tables);
+  }
   if (args.flags.count("json")) {
     std::cout << haptics::ToJson(report).dump() << "\n";
   } else {
@@ -300,8 +316,8 @@ int main(int argc, char** argv) {
                                     {"decimate", true}, {"quiet", false}}));
     }
     if (command == "reproduce") {
-      return Reproduce(
-          Parse(argc, argv, {{"config", true}, {"set", true}, {"duration", true}, {"json", false}, {"quiet", false}}));
+      return Reproduce(Parse(argc, argv, {{"config", true}, {"set", true}, {"duration", true}, {"epochs", true},
+                                          {"json", false}, {"figures", true}, {"quiet", false}}));
     }
     if (command == "memorize") {
       return Memorize(Parse(argc, argv, {{"data", true}, {"epochs", true}, {"neurons", true}, {"target", true},

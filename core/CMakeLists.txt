@@ -39,6 +39,7 @@ add_library(haptics_io
   src/config.cpp
   src/json_reader.cpp
   src/model_file.cpp
+  src/paper_figures.cpp
   src/report.cpp
   src/sweep.cpp
   src/telemetry.cpp

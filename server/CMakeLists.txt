@@ -14,6 +14,7 @@ add_library(haptics_server_lib STATIC
   src/handlers_info.cpp
   src/handlers_jobs.cpp
   src/handlers_models.cpp
+  src/handlers_reproduce.cpp
   src/handlers_sweeps.cpp
   src/http_session.cpp
   src/jobs.cpp

@@ -10,6 +10,7 @@ add_executable(core_tests
   memorize_test.cpp
   observer_test.cpp
   operator_test.cpp
+  paper_figures_test.cpp
   plant_test.cpp
   report_test.cpp
   rls_test.cpp

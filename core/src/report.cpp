@@ -8,6 +8,7 @@
 #include "haptics/check.h"
 #include "haptics/config.h"
 #include "haptics/memorize.h"
+#include "haptics/paper_figures.h"
 
 namespace haptics {
 namespace {
@@ -30,7 +31,8 @@ RunOutput Run(const ExperimentConfig& config, double duration) {
 }
 
 ReproductionReport Reproduce(const nlohmann::json& base, double duration,
-                             const std::function<void(const std::string&)>& progress) {
+                             const std::function<void(const std::string&)>& progress, int epochs,
+                             ReproductionRecords* records) {
   ReproductionReport report;
   struct Material {
     std::string name;
@@ -46,7 +48,7 @@ ReproductionReport Reproduce(const nlohmann::json& base, double duration,
                                : kDefaultSurface;
     j["environment"] = {{"type", "preset"}, {"name", m.name}, {"surface", surface}};
     const ExperimentConfig config = LoadExperimentConfig(j);
-    const RunOutput run = Run(config, duration);
+    RunOutput run = Run(config, duration);
     if (run.fault) {
       throw ParamError("", m.name + ": the loop diverged at t = " + FormatNumber(run.records.size() * config.sample_time) +
                                " s; the configuration is unstable");
@@ -58,13 +60,16 @@ ReproductionReport Reproduce(const nlohmann::json& base, double duration,
     report.max_pos_err = std::max(report.max_pos_err, score.max_pos_err);
     report.max_force_err = std::max(report.max_force_err, score.max_force_err);
     report.materials.push_back(std::move(score));
+    if (records) records->online.push_back(std::move(run.records));
   }
   if (progress) progress("memorization");
-  report.memorization = ReproduceMemorization(base, kMemorizationNeurons, kMemorizationEpochs);
+  report.memorization =
+      ReproduceMemorization(base, kMemorizationNeurons, epochs, records ? &records->ramp : nullptr);
   return report;
 }
 
-MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons, int epochs) {
+MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons, int epochs,
+                                         std::vector<std::vector<TelemetryRecord>>* recordings) {
   // One recording per material under the Fig. 12 ramp. Gel and sponge share one
   // network, the sponge shifted by 4 mm (Fig. 13); steel, whose stiffness doubles at
   // 0.05 mm, is memorized in a network of its own (as a memorize job on one recording
@@ -137,6 +142,7 @@ MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons
       const double k_curve = model.network.Evaluate(model.weights, surface + p + out.shift, 0.0).stiffness;
       errors.push_back(std::abs(k_curve - k_true) / k_true);
       const std::size_t b = static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(), p) - edges.begin()) - 1;
+      out.curve.push_back({p, k_true, k_curve});
       band_true[b].push_back(k_true);
       band_curve[b].push_back(k_curve);
     }
@@ -159,6 +165,9 @@ MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons
     out.imitation_rmse = std::sqrt(sum_sq / replay.records.size());
     out.imitation_rel = out.imitation_rmse / peak;
     report.materials.push_back(out);
+  }
+  if (recordings) {
+    for (RunOutput& run : runs) recordings->push_back(std::move(run.records));
   }
   return report;
 }
@@ -215,7 +224,12 @@ nlohmann::json ToJson(const ReproductionReport& report) {
                          {"imitation_rmse", m.imitation_rmse},
                          {"imitation_rel", m.imitation_rel}});
   }
+  nlohmann::json checks = nlohmann::json::array();  // the figures' acceptance checks, of a complete reproduction
+  if (report.materials.size() == 3 && report.memorization.materials.size() == 3) {
+    for (const PaperCheck& c : PaperChecks(report)) checks.push_back(ToJson(c));
+  }
   return {{"materials", materials},
+          {"checks", checks},
           {"tracking", {{"max_pos_err", report.max_pos_err}, {"max_force_err", report.max_force_err}}},
           {"memorization",
            {{"neurons", report.memorization.neurons},

@@ -71,6 +71,7 @@ App::App(ServerConfig config)
   AddModelRoutes(router_, services_);
   AddJobRoutes(router_, services_);
   AddSweepRoutes(router_, services_);
+  AddReproduceRoutes(router_, services_);
   experiments_.Create(CreateRequest{.id = "default"});
 }
 

@@ -33,6 +33,8 @@ void AddInfoRoutes(Router& router, const Services& s);
 void AddExperimentRoutes(Router& router, const Services& s);
 //! memorize jobs, models, stiffness curves.
 void AddModelRoutes(Router& router, const Services& s);
+//! reproductions of the paper (a job), their results.
+void AddReproduceRoutes(Router& router, const Services& s);
 //! any job: its view, cancel, its result.
 void AddJobRoutes(Router& router, const Services& s);
 //! parameter sweeps as jobs.

@@ -169,8 +169,9 @@ void Jobs::Run(Job& job) {
     result = job.spec.run(context);
     if (job.cancel.load()) end = JobState::kCancelled;
   } catch (const std::exception& e) {
-    end = JobState::kFailed;
-    error = e.what();
+    // A job may stop by throwing once cancelled (a computation with no cancel flag of its own).
+    end = job.cancel.load() ? JobState::kCancelled : JobState::kFailed;
+    if (end == JobState::kFailed) error = e.what();
   }
   std::lock_guard lock(mu_);
   job.state = end;

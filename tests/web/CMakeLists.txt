@@ -30,3 +30,19 @@ if(NODE_EXECUTABLE AND TARGET haptic-server)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(web_sweeps PROPERTIES TIMEOUT 150 LABELS web)
 endif()
+
+# The paper's figures: the Paper view through a reproduction job (paper.test.mjs), and
+# the offline report.html of `hapticsim reproduce --figures` from file:// with no
+# network (paper_report.test.mjs). Screenshots of each figure go to the build dir.
+if(NODE_EXECUTABLE AND TARGET haptic-server AND TARGET hapticsim)
+  add_test(NAME web_paper
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/paper.test.mjs $<TARGET_FILE:haptic-server>
+                   $<TARGET_FILE:hapticsim> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(web_paper PROPERTIES TIMEOUT 200 LABELS web)
+  add_test(NAME web_paper_report
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/paper_report.test.mjs $<TARGET_FILE:hapticsim>
+                   ${CMAKE_CURRENT_BINARY_DIR}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(web_paper_report PROPERTIES TIMEOUT 180 LABELS web)
+endif()

@@ -28,6 +28,13 @@ struct CurveBand {
   double k_curve = 0;         //!< median memorized ∂NNF/∂x at ẋ = 0 there [N/m]
 };
 
+//! One point of a memorized curve: the truth and the network at ẋ = 0.
+struct CurveSample {
+  double p = 0;        //!< penetration [m] (the network sees surface + p + shift)
+  double k_true = 0;   //!< true stiffness (29) [N/m]
+  double k_curve = 0;  //!< memorized ∂NNF/∂x (30) [N/m]
+};
+
 //! Memorization (Figs. 12-13) and imitation of one material.
 struct MemorizedMaterial {
   std::string name;
@@ -36,6 +43,7 @@ struct MemorizedMaterial {
   double curve_max_rel_err = 0;  //!< max |k_curve − k_true| / k_true over the pressed range
   double curve_median_rel_err = 0;
   std::vector<CurveBand> bands;  //!< gel: one band; sponge: thirds; steel: below/above 0.05 mm
+  std::vector<CurveSample> curve;  //!< the scored points, surface to p_max
   double imitation_rmse = 0;     //!< RMS of f_e(imitation) − f_e(original) [N]
   double imitation_rel = 0;      //!< imitation_rmse / peak f_e of the original
 };
@@ -45,6 +53,13 @@ struct MemorizationReport {
   int epochs = 0;
   double final_rms_error = 0;  //!< training RMS of S in the last epoch, the larger of the networks' [N]
   std::vector<MemorizedMaterial> materials;
+};
+
+//! The records behind a reproduction, for its figures: the online runs (gel, sponge,
+//! steel under the configured profile) and the memorization's ramp recordings (same order).
+struct ReproductionRecords {
+  std::vector<std::vector<TelemetryRecord>> online;
+  std::vector<std::vector<TelemetryRecord>> ramp;
 };
 
 struct ReproductionReport {
@@ -70,13 +85,18 @@ inline constexpr int kMemorizationEpochs = 1000;
 //! 4 mm; steel (stiffness ×2 at 0.05 mm) memorized into a second network alone; then
 //! each replayed as a `network` environment under the same ramp. The curve is scored
 //! at 50 points from the surface to the deepest penetration, and per band.
-MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons, int epochs);
+//! `recordings`, when given, receives the ramp runs' records.
+MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons, int epochs,
+                                         std::vector<std::vector<TelemetryRecord>>* recordings = nullptr);
 
 //! Runs gel, sponge and steel on `base` (a config JSON; its environment is replaced
 //! by each preset at the same surface) for `duration` seconds each. `progress` is
-//! called with each material's name before it runs.
+//! called with each material's name before it runs (then "memorization"); it may throw
+//! to abandon the reproduction. `epochs` is the memorization's; `records`, when given,
+//! receives every run's records (the figures' data).
 ReproductionReport Reproduce(const nlohmann::json& base, double duration,
-                             const std::function<void(const std::string&)>& progress = {});
+                             const std::function<void(const std::string&)>& progress = {},
+                             int epochs = kMemorizationEpochs, ReproductionRecords* records = nullptr);
 
 nlohmann::json ToJson(const StiffnessScore& score);
 nlohmann::json ToJson(const RunScore& score);

@@ -1,0 +1,153 @@
+// Browser test of the dashboard's Paper view (web/paper.html): the real haptic-server
+// on an ephemeral loopback port, Debian's Chromium driven by playwright-core. The page
+// runs the reproduction as a server job (short: 1 s per material, 20 memorization
+// epochs), waits for it, and must draw every figure of the paper with data; each
+// caption's value must equal `hapticsim reproduce --json` of the same configuration,
+// which this test runs itself. Also: the job's progress, a bad input named, PNG and
+// CSV downloads, the link from the dashboard, no request off the server. Screenshots: OUTDIR/paper-view/figN.png.
+//
+//   node tests/web/paper.test.mjs path/to/haptic-server path/to/hapticsim REPO_ROOT OUTDIR
+import { spawn } from 'node:child_process';
+import { mkdtempSync, mkdirSync, rmSync, readFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join, resolve } from 'node:path';
+import { checkPaperPage, runHapticsim } from './paper_common.mjs';
+
+const serverBin = resolve(process.argv[2] || 'build/server/haptic-server');
+const hapticsim = resolve(process.argv[3] || 'build/cli/hapticsim');
+const root = resolve(process.argv[4] || '.');
+const outDir = join(resolve(process.argv[5] || 'build'), 'paper-view');
+const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
+const DURATION = 1, EPOCHS = 20;
+
+let passed = 0, failed = 0;
+const T0 = Date.now();
+function check(name, ok, detail = '') {
+  if (ok) passed++; else failed++;
+  console.log(`${ok ? 'PASS' : 'FAIL'} ${((Date.now() - T0) / 1000).toFixed(1).padStart(5)}s  ${name}${detail ? ` — ${detail}` : ''}`);
+  return ok;
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+let server = null, context = null, userDir = null, token = '';
+const watchdog = setTimeout(() => { console.log('FAIL  whole test within 170 s'); finish(1); }, 170_000);
+
+function startServer() {
+  return new Promise((resolveP, reject) => {
+    const args = ['--config', join(root, 'config', 'server.json'), '--bind', '127.0.0.1', '--port', '0',
+      '--web-root', join(root, 'web'), '--no-realtime'];
+    const p = spawn(serverBin, args, { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
+    server = p;
+    let out = '', err = '';
+    const t = setTimeout(() => reject(new Error(`server did not print its URL in 20 s\n${out}\n${err}`)), 20_000);
+    p.stdout.on('data', (d) => {
+      out += d;
+      const m = out.match(/listening on (http:\/\/[^\s/]+)\//), k = out.match(/dashboard: \S+\?token=([0-9a-f]+)\n/);
+      if (m && k) { clearTimeout(t); token = k[1]; resolveP(m[1]); }
+    });
+    p.stderr.on('data', (d) => { err += d; if (err.length > 20000) err = err.slice(-10000); });
+    p.on('exit', (code) => { clearTimeout(t); reject(new Error(`server exited with ${code}\n${err}`)); });
+  });
+}
+
+async function main() {
+  const { chromium } = await import('playwright-core');
+  rmSync(outDir, { recursive: true, force: true });
+  mkdirSync(outDir, { recursive: true });
+  userDir = mkdtempSync(join(tmpdir(), 'haptics-chromium-'));
+  const base = await startServer();
+  const port = Number(new URL(base).port);
+  const rest = async (method, path, body) => {
+    const r = await fetch(`${base}/api/v1${path}`, {
+      method, headers: { Authorization: `Bearer ${token}`, ...(body ? { 'Content-Type': 'application/json' } : {}) },
+      body: body ? JSON.stringify(body) : undefined,
+    });
+    return { status: r.status, body: (r.headers.get('content-type') || '').includes('json') ? await r.json() : await r.text() };
+  };
+
+  // The REST contract: bad inputs named, nothing queued; the duration capped.
+  for (const [body, field] of [[{ duration: 600 }, 'duration'], [{ epochs: 0 }, 'epochs'], [{ duration: 'x' }, 'duration'],
+    [{ config: { seed: -1 } }, 'config.seed'], [{ config: { estimator: { smnn: { alpha: 'fast' } } } }, 'config.estimator.smnn.alpha'],
+    [{ nope: 1 }, 'nope']]) {
+    const r = await rest('POST', '/reproductions', body);
+    check(`POST /reproductions ${JSON.stringify(body)} → 422 naming ${field}`, r.status === 422 && r.body.field === field,
+      `${r.status} field=${r.body.field} ${r.body.detail}`);
+  }
+
+  context = await chromium.launchPersistentContext(userDir, {
+    executablePath: chromiumPath, headless: true, viewport: { width: 1100, height: 900 }, acceptDownloads: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--no-first-run',
+      '--disable-component-update', '--disable-sync'],
+  });
+  await context.route((url) => !url.href.startsWith(base) && !url.href.startsWith(`ws://127.0.0.1:${port}`), (r) => r.abort());
+  const page = context.pages()[0] || await context.newPage();
+  const errors = [];
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
+
+  // From the dashboard's nav link to the Paper view.
+  await page.goto(`${base}/?token=${token}`, { waitUntil: 'load' });
+  await page.click('#nav-paper');
+  await page.waitForURL(/paper\.html/);
+  check('the dashboard links to the Paper view', true, page.url());
+
+  // A bad duration typed into the form: the server's message next to the field.
+  await page.fill('#duration', '99');
+  await page.click('#btn-run');
+  await page.waitForFunction(() => document.getElementById('err-duration').textContent.length > 0);
+  check('a bad duration is named next to its field', true, await page.textContent('#err-duration'));
+
+  // The run through the form, followed to the end.
+  await page.fill('#duration', String(DURATION));
+  await page.fill('#epochs', String(EPOCHS));
+  const states = new Set();
+  await page.click('#btn-run');
+  const t0 = Date.now();
+  while (Date.now() - t0 < 90_000) {
+    states.add(await page.getAttribute('#job-state', 'data-state'));
+    if (await page.evaluate(() => window.__paper.ready)) break;
+    await sleep(100);
+  }
+  const job = await page.evaluate(() => window.__paper.job);
+  check('the job ran and the page drew its result', await page.evaluate(() => window.__paper.ready),
+    `job ${job} in ${((Date.now() - t0) / 1000).toFixed(1)} s, states seen ${[...states].join(' → ')}`);
+  const view = await rest('GET', `/jobs/${job}`);
+  check('the job reports done with progress 1 and a result link', view.body.state === 'done' && view.body.progress === 1
+    && view.body.result === `/api/v1/jobs/${job}/result`, JSON.stringify(view.body));
+  check('the page is linkable: its URL names the job', page.url().includes(`job=${job}`), page.url());
+
+  const cli = JSON.parse(await runHapticsim(hapticsim, ['reproduce', '--duration', String(DURATION), '--epochs', String(EPOCHS),
+    '--json', '--quiet']));
+  const n = await checkPaperPage(page, cli, { check, shotPrefix: join(outDir, ''), duration: DURATION, epochs: EPOCHS });
+  console.log(`  ${n} caption values compared with hapticsim reproduce --duration ${DURATION} --epochs ${EPOCHS} --json`);
+
+  // Downloads: the PNG of a figure is a PNG; its CSV is the figure's table.
+  const [png] = await Promise.all([page.waitForEvent('download'), page.click('#fig10 .dl-png')]);
+  const pngBytes = readFileSync(await png.path());
+  check('Fig. 10 downloads as PNG', png.suggestedFilename() === 'fig10.png' && pngBytes.subarray(1, 4).toString() === 'PNG'
+    && pngBytes.length > 5000, `${png.suggestedFilename()} ${pngBytes.length} bytes`);
+  const [csv] = await Promise.all([page.waitForEvent('download'), page.click('#fig5 .dl-csv')]);
+  const lines = readFileSync(await csv.path(), 'utf8').trim().split('\n');
+  const result = await rest('GET', `/jobs/${job}/result`);
+  check('Fig. 5 downloads its data as CSV (the job\'s table)', csv.suggestedFilename() === 'fig5.csv'
+    && lines[0] === 't,f_h,x_m,x_s,fhat_m,fhat_s' && lines.length - 1 === result.body.tables.fig5.data[0].length
+    && Number(lines[1].split(',')[1]) === result.body.tables.fig5.data[1][0], `${lines.length - 1} rows, header ${lines[0]}`);
+
+  // Reloading the linked URL shows the same job's figures again.
+  await page.reload({ waitUntil: 'load' });
+  await page.waitForFunction(() => window.__paper.ready === true, null, { timeout: 20_000 });
+  check('the linked URL redraws the job', (await page.locator('figure.paper-figure .uplot').count()) === 19);
+  // The one expected: the browser logs the 422 of the bad duration above.
+  const unexpected = errors.filter((e) => !/status of 422/.test(e));
+  check('no console errors (but the bad input\'s 422)', unexpected.length === 0, unexpected.slice(0, 3).join(' | '));
+}
+
+async function finish(code) {
+  clearTimeout(watchdog);
+  try { await context?.close(); } catch { /* gone */ }
+  if (server && server.exitCode === null) server.kill('SIGKILL');
+  if (userDir) rmSync(userDir, { recursive: true, force: true });
+  console.log(`\nweb: ${passed} passed, ${failed} failed`);
+  process.exit(code || (failed ? 1 : 0));
+}
+main().catch((e) => check('test ran', false, e.stack || String(e))).finally(() => finish(0));
