@@ -30,6 +30,7 @@ add_library(haptics_server_lib STATIC
   src/server_config.cpp
   src/static_files.cpp
   src/status.cpp
+  src/telemetry_frame.cpp
   src/ws_protocol.cpp
   src/ws_session.cpp
 )

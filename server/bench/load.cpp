@@ -4,6 +4,12 @@
 // latency step → client (p50/p99) over a measurement window. Bounded in count and time.
 //
 //   haptic-load-bench [--n 1,8,16,32] [--seconds 5] [--warmup 1] [--frame-hz 30] [--sample-hz 1000]
+//                     [--format binary32|binary64|json]
+//
+// Wire bytes: each client counts the payload bytes of its telemetry messages and the
+// rows they carry (JSON: the rows array's length; binary: the header's row count);
+// B/row is their ratio over the measurement window, headers included (WebSocket
+// framing, 2 to 10 bytes per message, is not counted).
 //
 // Latency: each telemetry frame carries the CLOCK_MONOTONIC time of the step of its
 // first and last row ("mono_ns"); the client subtracts them from its receive time. The
@@ -25,6 +31,7 @@
 #include "app.h"
 #include "net.h"
 #include "rt_loop.h"
+#include "telemetry_frame.h"
 
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
@@ -37,7 +44,16 @@ namespace {
 struct Samples {
   std::vector<double> newest_ms, oldest_ms;
   long long frames = 0;
+  long long bytes = 0, rows = 0;  //!< telemetry payload bytes and the rows they carry
 };
+
+// A binary frame's little-endian integer at `offset` (the layout: telemetry_frame.h).
+template <typename T>
+T ReadLe(const unsigned char* p, std::size_t offset) {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < sizeof(T); ++i) v |= static_cast<std::uint64_t>(p[offset + i]) << (8 * i);
+  return static_cast<T>(v);
+}
 
 class Client : public std::enable_shared_from_this<Client> {
  public:
@@ -62,13 +78,25 @@ class Client : public std::enable_shared_from_this<Client> {
     if (ec) return;
     const std::int64_t now = MonotonicNs();
     const std::string_view text(static_cast<const char*>(buf_.data().data()), buf_.size());
-    const auto at = text.find("\"mono_ns\":[");
-    if (measuring && at != std::string_view::npos && text.starts_with("{\"type\":\"telemetry\"")) {
-      long long first = 0, last = 0;
+    long long first = 0, last = 0, rows = -1;
+    if (ws_.got_binary() && text.size() >= 40 && text.starts_with("HTEL")) {
+      const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+      rows = ReadLe<std::uint32_t>(p, 12);
+      first = ReadLe<std::int64_t>(p, 24);
+      last = ReadLe<std::int64_t>(p, 32);
+    } else if (const auto at = text.find("\"mono_ns\":["); at != std::string_view::npos &&
+                                                              text.starts_with("{\"type\":\"telemetry\"")) {
       std::sscanf(text.data() + at + 11, "%lld,%lld", &first, &last);
+      // Rows are flat arrays of numbers: one '[' each after "rows":[.
+      const auto r = text.find("\"rows\":[");
+      rows = r == std::string_view::npos ? 0 : std::count(text.begin() + static_cast<std::ptrdiff_t>(r + 8), text.end(), '[');
+    }
+    if (measuring && rows >= 0) {
       out_.newest_ms.push_back(static_cast<double>(now - last) * 1e-6);
       out_.oldest_ms.push_back(static_cast<double>(now - first) * 1e-6);
       ++out_.frames;
+      out_.bytes += static_cast<long long>(text.size());
+      out_.rows += rows;
     }
     buf_.consume(buf_.size());
     DoRead();
@@ -108,6 +136,7 @@ std::vector<int> ParseList(const std::string& s) {
 int main(int argc, char** argv) {
   std::vector<int> ns = {1, 8, 16, 32};
   double seconds = 5, warmup = 1, frame_hz = 30, sample_hz = 1000;
+  std::string format = "binary32";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--n") ns = ParseList(v);
@@ -115,16 +144,23 @@ int main(int argc, char** argv) {
     else if (a == "--warmup") warmup = std::stod(v);
     else if (a == "--frame-hz") frame_hz = std::stod(v);
     else if (a == "--sample-hz") sample_hz = std::stod(v);
+    else if (a == "--format") format = v;
     else {
-      std::fprintf(stderr, "usage: haptic-load-bench [--n 1,8,16,32] [--seconds 5] [--warmup 1] [--frame-hz 30] [--sample-hz 1000]\n");
+      std::fprintf(stderr, "usage: haptic-load-bench [--n 1,8,16,32] [--seconds 5] [--warmup 1] [--frame-hz 30] [--sample-hz 1000] [--format binary32|binary64|json]\n");
       return 2;
     }
   }
+  if (!haptics::server::ParseFormat(format)) {
+    std::fprintf(stderr, "--format must be one of %s (got \"%s\")\n", std::string(haptics::server::FormatNames()).c_str(),
+                 format.c_str());
+    return 2;
+  }
+  std::printf("format: %s\n", format.c_str());
   seconds = std::clamp(seconds, 0.5, 120.0);
   warmup = std::clamp(warmup, 0.0, 30.0);
   spdlog::set_level(spdlog::level::warn);
-  std::printf("%4s %9s %9s %9s %8s %8s %8s %10s %10s %10s %10s %9s %9s\n", "N", "ratio_min", "ratio_avg", "overruns",
-              "skipped", "drops", "frames", "lat_p50ms", "lat_p99ms", "old_p50ms", "old_p99ms", "step_p50", "step_p99");
+  std::printf("%4s %9s %9s %9s %8s %8s %8s %10s %10s %10s %10s %9s %9s %7s\n", "N", "ratio_min", "ratio_avg", "overruns",
+              "skipped", "drops", "frames", "lat_p50ms", "lat_p99ms", "old_p50ms", "old_p99ms", "step_p50", "step_p99", "B/row");
   bool target_met = false, target_run = false;
   for (const int n : ns) {
     if (n < 1 || n > 256) continue;
@@ -161,7 +197,7 @@ int main(int argc, char** argv) {
                             ",\"frame_hz\":" + std::to_string(frame_hz) + "}";
     for (const auto& id : ids) {
       auto c = std::make_shared<Client>(client_ioc, samples);
-      c->Connect(port, "/api/v1/experiments/" + id + "/stream", sub);
+      c->Connect(port, "/api/v1/experiments/" + id + "/stream?format=" + format, sub);
       clients.push_back(c);
     }
     std::thread client_thread([&] { client_ioc.run(); });
@@ -200,10 +236,11 @@ int main(int argc, char** argv) {
     client_thread.join();
     Samples s;
     std::swap(s, samples);
-    std::printf("%4d %9.4f %9.4f %9lld %8lld %8lld %8lld %10.2f %10.2f %10.2f %10.2f %9.0f %9.0f\n", n, rmin,
+    std::printf("%4d %9.4f %9.4f %9lld %8lld %8lld %8lld %10.2f %10.2f %10.2f %10.2f %9.0f %9.0f %7.1f\n", n, rmin,
                 rsum / static_cast<double>(n), overruns, skipped, drops, s.frames, Quantile(s.newest_ms, 0.5),
                 Quantile(s.newest_ms, 0.99), Quantile(s.oldest_ms, 0.5), Quantile(s.oldest_ms, 0.99),
-                last["stats"]["step_ns"]["p50"].get<double>(), last["stats"]["step_ns"]["p99"].get<double>());
+                last["stats"]["step_ns"]["p50"].get<double>(), last["stats"]["step_ns"]["p99"].get<double>(),
+                s.rows ? static_cast<double>(s.bytes) / static_cast<double>(s.rows) : 0.0);
     std::fflush(stdout);
     if (n >= 32) {
       target_run = true;

@@ -2,38 +2,13 @@
 
 #include <pthread.h>
 
-#include <charconv>
-#include <chrono>
 #include <algorithm>
-#include <cmath>
+#include <chrono>
 
 #include "status.h"
 
 namespace haptics::server {
 
-namespace {
-
-void AppendNumber(std::string& out, double v) {
-  if (!std::isfinite(v)) {
-    out += "null";
-    return;
-  }
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, res.ptr);
-}
-
-// ["t","x_m",...]: derived from the core's list, so new telemetry fields appear by themselves.
-const std::string& FieldsJson() {
-  static const std::string s = [] {
-    std::string f = "[";
-    for (std::size_t i = 0; i < kTelemetryFields.size(); ++i) f += (i ? ",\"" : "\"") + std::string(kTelemetryFields[i]) + "\"";
-    return f + "]";
-  }();
-  return s;
-}
-
-}  // namespace
 
 void Publisher::Start() {
   thread_ = std::thread([this] {
@@ -113,38 +88,20 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
         continue;
       }
       s->row_budget -= 1;
-      if (s->row_count == 0) s->first_ns = rec.mono_ns;
-      s->last_ns = rec.mono_ns;
-      s->rows += s->row_count ? ",[" : "[";
-      const TelemetryValues v = ToValues(rec.r);
-      for (std::size_t i = 0; i < v.size(); ++i) {
-        if (i) s->rows += ',';
-        AppendNumber(s->rows, v[i]);
-      }
-      s->rows += ']';
-      ++s->row_count;
-      if (s->row_count >= s->frame_rows) s->next_frame_ns = now;  // full: send at once
+      s->frame.Add(rec.r, rec.mono_ns);
+      if (s->frame.rows() >= s->frame_rows) s->next_frame_ns = now;  // full: send at once
     }
   }
 
   // 4. Frames and status.
   const double status_period = 1e9 / config_.telemetry.status_hz;
   for (auto& s : subs) {
-    if (now >= s->next_frame_ns && s->row_count > 0) {
+    if (now >= s->next_frame_ns && s->frame.rows() > 0) {
       const double period = 1e9 / s->frame_hz.load(std::memory_order_relaxed);
       s->next_frame_ns += static_cast<std::int64_t>(period);
       if (s->next_frame_ns < now) s->next_frame_ns = now + static_cast<std::int64_t>(period);
-      std::string f;
-      f.reserve(s->rows.size() + 256);
-      f += "{\"type\":\"telemetry\",\"experiment\":\"" + e.id + "\",\"seq\":" + std::to_string(s->seq++) +
-           ",\"mono_ns\":[" + std::to_string(s->first_ns) + "," + std::to_string(s->last_ns) +
-           "],\"fields\":" + FieldsJson() + ",\"rows\":[";
-      f += s->rows;
-      f += "]}";
-      const int rows = s->row_count;
-      s->rows.clear();
-      s->row_count = 0;
-      s->Post(std::make_shared<const std::string>(std::move(f)), true, rows);
+      const int rows = s->frame.rows();
+      s->Post(std::make_shared<const std::string>(s->frame.Take(e.id, s->seq++)), true, rows);
     }
     if (now >= s->next_status_ns) {
       s->next_status_ns = now + static_cast<std::int64_t>(status_period);

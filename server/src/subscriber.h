@@ -12,6 +12,8 @@
 #include <memory>
 #include <string>
 
+#include "telemetry_frame.h"
+
 namespace haptics::server {
 
 struct Subscriber {
@@ -34,11 +36,10 @@ struct Subscriber {
   std::atomic<long long> dropped_frames{0}, dropped_rows{0}, sent_frames{0};
 
   // Publisher-only state.
-  std::string rows;
-  int row_count = 0;
+  TelemetryFrameBuilder frame;  //!< the rows of the next frame, in the client's format
   double next_sample_t = 0;
   double row_budget = 0;  //!< rows it may still take this second
-  std::int64_t next_frame_ns = 0, next_status_ns = 0, first_ns = 0, last_ns = 0, budget_ns = 0;
+  std::int64_t next_frame_ns = 0, next_status_ns = 0, budget_ns = 0;
   long long seq = 0;
 
   //! Publisher: hands a frame over unless too much is in transit (then counts the drop).

@@ -63,7 +63,17 @@ Grant CheckUpgrade(const HttpRequest& req, const RouterOptions& options) {
   if (!req.origin.empty() && !OriginAllowed(req.origin, options.site)) {
     throw HttpError(403, "origin", "Origin " + req.origin.substr(0, 128) + " is not allowed", "Origin");
   }
-  return Grant{s[3], options.token.empty() || RequestHasToken(req, t, options.token)};
+  TelemetryFormat format = TelemetryFormat::kJson;
+  if (const auto it = t.query.find("format"); it != t.query.end()) {
+    const auto parsed = ParseFormat(it->second);
+    if (!parsed) {
+      throw HttpError(422, "validation",
+                      "format must be one of " + std::string(FormatNames()) + " (got \"" + it->second.substr(0, 32) + "\")",
+                      "format");
+    }
+    format = *parsed;
+  }
+  return Grant{s[3], options.token.empty() || RequestHasToken(req, t, options.token), format};
 }
 
 }  // namespace haptics::server::ws_protocol

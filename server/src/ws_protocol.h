@@ -2,8 +2,14 @@
 // pure functions from what the client sent to what the server answers, testable and
 // fuzzable without sockets. The session (ws_session.cpp) applies the effects.
 //
-// Server → client, text frames:
+// The upgrade's query: `token` (operator input), `format` = json (default) | binary32 |
+// binary64: telemetry as JSON text or as binary frames (telemetry_frame.h); anything
+// else is refused (422, field "format").
+//
+// Server → client, text frames unless noted:
+//   {"type":"hello","experiment","format","value_bytes","field_list","field_lists":{...}}  first, once
 //   {"type":"telemetry","experiment","seq","mono_ns":[first,last],"fields":[...],"rows":[[...],...]}
+//   or, for format=binary32|binary64, one binary frame per telemetry frame (telemetry_frame.h)
 //   {"type":"status", ...StatusJson, "drops":{"frames","rows"}}
 //   {"type":"subscribed","sample_hz","frame_hz"}
 //   {"type":"error","status","detail","field"}
@@ -18,6 +24,7 @@
 
 #include "http_message.h"
 #include "router.h"
+#include "telemetry_frame.h"
 
 namespace haptics::server::ws_protocol {
 
@@ -49,10 +56,11 @@ std::string ErrorFrame(int status, std::string_view detail, std::string_view fie
 struct Grant {
   std::string experiment;
   bool may_operate = false;  //!< the client presented the token (or none is needed)
+  TelemetryFormat format = TelemetryFormat::kJson;  //!< `format` of the query
 };
 
 //! Checks an upgrade request: the route, Host and Origin (both against the site
-//! policy, independently), and the token for operator input. Throws HttpError.
+//! policy, independently), the token for operator input and the format. Throws HttpError.
 //! Whether the experiment exists is the caller's check.
 Grant CheckUpgrade(const HttpRequest& req, const RouterOptions& options);
 

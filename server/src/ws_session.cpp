@@ -83,6 +83,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   void OnAccept(beast::error_code ec) {
     if (ec) return;
     sub_ = std::make_shared<Subscriber>();
+    sub_->frame = TelemetryFrameBuilder(grant_.format);
     std::weak_ptr<WebsocketSession> weak = shared_from_this();
     auto executor = ws_.get_executor();
     sub_->send = [weak, executor](std::shared_ptr<const std::string> f, bool telemetry, int rows) {
@@ -100,6 +101,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
       return;
     }
     subscribed_ = true;
+    Send(std::make_shared<const std::string>(HelloFrame(grant_.experiment, grant_.format)), false, 0, false);
     DoRead();
   }
 
@@ -115,7 +117,8 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   }
 
   void DoWrite() {
-    ws_.text(true);
+    // Telemetry in the client's format; hello, status, subscribed and errors are JSON text.
+    ws_.binary(queue_.front().telemetry && grant_.format != TelemetryFormat::kJson);
     ws_.async_write(net::buffer(*queue_.front().frame),
                     beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
   }

@@ -1,7 +1,7 @@
 # server tests: pure route/path/config tests without sockets (GoogleTest), and
 # API tests that start the real haptic-server on an ephemeral loopback port (python3
 # standard library only; each test is bounded in time and stops the server itself).
-add_executable(server_tests server_unit_test.cpp)
+add_executable(server_tests server_unit_test.cpp telemetry_frame_test.cpp)
 target_link_libraries(server_tests PRIVATE haptics_server_lib GTest::gtest GTest::gtest_main)
 target_compile_options(server_tests PRIVATE ${HAPTICS_WARNINGS})
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
@@ -12,6 +12,12 @@ foreach(t api stream slow traversal sigterm)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_test.py $<TARGET_FILE:haptic-server> ${t})
   set_tests_properties(server_${t} PROPERTIES TIMEOUT 180 LABELS server)
 endforeach()
+
+# Binary telemetry decoded by an independent decoder (struct) against the JSON form of
+# the same rows, and hostile format negotiation.
+add_test(NAME server_stream_binary
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stream_binary_test.py $<TARGET_FILE:haptic-server>)
+set_tests_properties(server_stream_binary PROPERTIES TIMEOUT 120 LABELS server)
 
 # A short run of the load benchmark (the full one: build/server/haptic-load-bench).
 add_test(NAME server_load_bench_short

@@ -122,7 +122,7 @@ class Server:
 
 
 class WebSocket:
-    """Minimal RFC 6455 client (text frames, masking, ping/pong)."""
+    """Minimal RFC 6455 client (text and binary messages, masking, ping/pong)."""
 
     def __init__(self, port, path, headers=None, rcvbuf=None):
         self.sock = socket.create_connection(("127.0.0.1", port), timeout=10)
@@ -168,7 +168,14 @@ class WebSocket:
         self.sock.sendall(head + mask + masked)
 
     def recv(self):
-        """Next text message as JSON (answers pings); None on close."""
+        """Next text message as JSON (answers pings, skips binary messages); None on close."""
+        while True:
+            m = self.recv_message()
+            if not isinstance(m, bytes):
+                return m
+
+    def recv_message(self):
+        """Next message: a text message as JSON, a binary one as bytes (answers pings); None on close."""
         while True:
             b0, b1 = self._recv_exact(2)
             n = b1 & 0x7F
@@ -177,6 +184,7 @@ class WebSocket:
             elif n == 127:
                 n = struct.unpack("!Q", self._recv_exact(8))[0]
             payload = self._recv_exact(n)
+            self.last_size = n
             op = b0 & 0x0F
             if op == 9:
                 self.send(payload, opcode=10)
@@ -184,6 +192,8 @@ class WebSocket:
                 return None
             elif op == 1:
                 return json.loads(payload)
+            elif op == 2:
+                return payload
 
     def close(self):
         try:
