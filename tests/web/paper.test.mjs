@@ -4,7 +4,7 @@
 // epochs), waits for it, and must draw every figure of the paper with data; each
 // caption's value must equal `hapticsim reproduce --json` of the same configuration,
 // which this test runs itself. Also: the job's progress, a bad input named, PNG and
-// CSV downloads, the link from the dashboard, no request off the server. Screenshots: OUTDIR/paper-view/figN.png.
+// CSV downloads, cancel, the link from the dashboard, no request off the server. Screenshots: OUTDIR/paper-view/figN.png.
 //
 //   node tests/web/paper.test.mjs path/to/haptic-server path/to/hapticsim REPO_ROOT OUTDIR
 import { spawn } from 'node:child_process';
@@ -74,6 +74,18 @@ async function main() {
       `${r.status} field=${r.body.field} ${r.body.detail}`);
   }
 
+  // Cancel: a job cancelled at once ends cancelled at its next stage, with no result.
+  const sub = await rest('POST', '/reproductions', { duration: 1, epochs: 1000 });
+  const del = await rest('DELETE', `/jobs/${sub.body.id}`);
+  let end = del.body;
+  for (let i = 0; i < 100 && !['cancelled', 'done', 'failed'].includes(end.state); i++) {
+    await sleep(100);
+    end = (await rest('GET', `/jobs/${sub.body.id}`)).body;
+  }
+  const noResult = await rest('GET', `/jobs/${sub.body.id}/result`);
+  check('a cancelled reproduction ends cancelled, without a result', sub.status === 202 && end.state === 'cancelled'
+    && noResult.status >= 400, `${sub.status} → ${end.state} (stage ${end.stage}); result ${noResult.status}`);
+
   context = await chromium.launchPersistentContext(userDir, {
     executablePath: chromiumPath, headless: true, viewport: { width: 1100, height: 900 }, acceptDownloads: true,
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--no-first-run',
@@ -118,7 +130,7 @@ async function main() {
 
   const cli = JSON.parse(await runHapticsim(hapticsim, ['reproduce', '--duration', String(DURATION), '--epochs', String(EPOCHS),
     '--json', '--quiet']));
-  const n = await checkPaperPage(page, cli, { check, shotPrefix: join(outDir, ''), duration: DURATION, epochs: EPOCHS });
+  const n = await checkPaperPage(page, cli, { check, shotPrefix: `${outDir}/`, duration: DURATION, epochs: EPOCHS });
   console.log(`  ${n} caption values compared with hapticsim reproduce --duration ${DURATION} --epochs ${EPOCHS} --json`);
 
   // Downloads: the PNG of a figure is a PNG; its CSV is the figure's table.
