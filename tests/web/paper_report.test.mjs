@@ -1,13 +1,14 @@
 // Browser test of the offline report: `hapticsim reproduce --figures DIR` writes
 // report.html, which must open from file:// in headless Chromium with every request
 // that is not file: blocked, and draw the same figures as the Paper view with caption
-// values equal to that run's `--json` output.
+// values equal to that run's `--json` output. The page is copied alone into an empty
+// folder first, so that it cannot lean on any other file either.
 //
 //   node tests/web/paper_report.test.mjs path/to/hapticsim OUTDIR
 //
 // A short reproduction (1 s per material, 20 memorization epochs): the comparison is
 // with --json of the same run. Screenshots: OUTDIR/paper-report/shot-figN.png.
-import { mkdtempSync, mkdirSync, rmSync, existsSync, readdirSync } from 'node:fs';
+import { copyFileSync, mkdtempSync, mkdirSync, rmSync, existsSync, readdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
@@ -25,7 +26,7 @@ function check(name, ok, detail = '') {
   return ok;
 }
 
-let context = null, userDir = null;
+let context = null, userDir = null, alone = null;
 const watchdog = setTimeout(() => { console.log('FAIL  whole test within 150 s'); console.log('\nweb: 0 passed, 1 failed'); process.exit(1); }, 150_000);
 
 async function main() {
@@ -52,7 +53,10 @@ async function main() {
   const errors = [];
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
-  const url = pathToFileURL(join(dir, 'report.html')).href;
+  // Alone in a fresh folder: a reference to any other file (uPlot beside it, node_modules) fails.
+  alone = mkdtempSync(join(tmpdir(), 'haptics-report-'));
+  copyFileSync(join(dir, 'report.html'), join(alone, 'report.html'));
+  const url = pathToFileURL(join(alone, 'report.html')).href;
   await page.goto(url, { waitUntil: 'load' });
   await page.waitForFunction(() => window.__paper && window.__paper.ready === true, null, { timeout: 20_000 });
   check('report.html opens from file:// and draws', true, url);
@@ -65,7 +69,7 @@ async function main() {
 main().catch((e) => check('test ran', false, e.stack || String(e))).finally(async () => {
   clearTimeout(watchdog);
   try { await context?.close(); } catch { /* gone */ }
-  if (userDir) rmSync(userDir, { recursive: true, force: true });
+  for (const d of [userDir, alone]) if (d) rmSync(d, { recursive: true, force: true });
   console.log(`\nweb: ${passed} passed, ${failed} failed`);
   process.exit(failed ? 1 : 0);
 });
