@@ -3,7 +3,9 @@
 #                controller, environments, operator, SMNN, RLS, the experiment loop,
 #                memorization). No JSON, files, threads, sockets or logging.
 #   haptics_io   its I/O: the strict JSON reader, the config loader and writer, model
-#                files, telemetry CSV/JSON, the reproduction report.
+#                files, telemetry CSV/JSON, the reproduction report, and sweeps (their
+#                JSON/CSV documents and the pool of threads that runs their points;
+#                the grid, shard and cover logic is plain computation in haptics_sim).
 # haptics_core is both, for programs that want the whole core.
 set(HAPTICS_DEFAULT_CONFIG_FILE ${PROJECT_SOURCE_DIR}/config/default.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HAPTICS_DEFAULT_CONFIG_FILE})

@@ -6,11 +6,17 @@
 //    "duration": 4}                                            // simulated seconds per point
 //
 // Every point's configuration is checked before the job is queued (422 naming the
-// field and the point). A job runs its points one after the other on one job worker;
+// field and the point). A job runs its points one after the other, at nice 19;
 // its view counts the points done, DELETE /jobs/{id} stops it after the point in
 // progress, and GET /jobs/{id}/result is the same JSON document as `hapticsim sweep
 // --out FILE.json`.
+#include <pthread.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <exception>
 #include <memory>
+#include <thread>
 
 #include "haptics/check.h"
 #include "haptics/json_reader.h"
@@ -118,10 +124,25 @@ JobSpec SweepJob(std::shared_ptr<const SweepSpec> spec) {
   job.view = {{"points", spec->grid.size()}, {"done", 0}, {"duration", spec->duration}, {"grid", paths}};
   job.run = [spec](JobContext& context) -> json {
     const long long total = spec->grid.size();
-    const std::vector<SweepRow> rows = RunSweep(
-        *spec, {0, total}, 1,
-        [&](long long done, long long n) { context.Progress(static_cast<double>(done) / n, {{"done", done}}); },
-        &context.cancel_flag());
+    std::vector<SweepRow> rows;
+    std::exception_ptr error;
+    // The points run on a thread of their own at the lowest priority (nice 19), so that
+    // the real-time loop, the publisher and the I/O thread always come first; it ends
+    // with the job (at most limits.max_jobs of them).
+    std::thread points([&] {
+      pthread_setname_np(pthread_self(), "haptics-sweep");
+      setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 19);
+      try {
+        rows = RunSweep(
+            *spec, {0, total}, 1,
+            [&](long long done, long long n) { context.Progress(static_cast<double>(done) / n, {{"done", done}}); },
+            &context.cancel_flag());
+      } catch (...) {
+        error = std::current_exception();
+      }
+    });
+    points.join();
+    if (error) std::rethrow_exception(error);
     if (context.cancelled()) return nullptr;
     return SweepJson(*spec, rows);
   };

@@ -101,6 +101,17 @@ def main(server, hapticsim):
         problem(*s.req("POST", "/api/v1/sweeps", long_body, token="s3cret-token"), 429)
         problem(*s.req("GET", f"/api/v1/jobs/{first['id']}/result"), 409, "id")
         wait_job(s, f"/api/v1/jobs/{first['id']}", lambda j: j["done"] >= 1)
+        # The points run at the lowest priority: threads named haptics-sweep at nice 19.
+        nices = []
+        for tid in os.listdir(f"/proc/{s.proc.pid}/task"):
+            try:
+                stat = open(f"/proc/{s.proc.pid}/task/{tid}/stat").read()
+            except OSError:
+                continue
+            name, rest = stat[stat.index("(") + 1:stat.rindex(")")], stat[stat.rindex(")") + 2:].split()
+            if name == "haptics-sweep":
+                nices.append(int(rest[16]))  # field 19 of stat: nice
+        assert nices and all(n == 19 for n in nices), nices
         s.json("DELETE", f"/api/v1/jobs/{first['id']}")
         s.json("DELETE", f"/api/v1/jobs/{second['id']}")
         for j in (first, second):
