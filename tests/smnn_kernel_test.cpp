@@ -1,11 +1,14 @@
 // The SMNN's per-sample kernels (core/src/smnn_kernel.cpp): every instruction-set path
-// gives bit-identical results, the two stored orders of P stay equal, and the forward
-// pass matches a straightforward implementation of (8), (9), (30) and gᵀPg.
+// gives bit-identical results, the forward pass matches a straightforward implementation
+// of (8), (9), (30) and gᵀPg, and the kernels' tanh is within rounding of tanh.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -95,31 +98,17 @@ TEST_P(SmnnKernelTest, InstructionSetPathsAreBitIdentical) {
   EXPECT_TRUE(SameBits(a.w1, b.w1));
   EXPECT_TRUE(SameBits(a.w2, b.w2));
   EXPECT_TRUE(SameBits(a.metric, b.metric));
-  EXPECT_TRUE(SameBits(a.metric_rows, b.metric_rows));
 }
 
-// P is stored twice (by columns for P T_H, by rows for gᵀP); both receive the same
-// operations, so they hold the same numbers.
-TEST(SmnnKernel, BothStoredOrdersOfTheMetricAreEqual) {
-  for (const KernelCase& c : KernelCases()) {
-    if (c.params.metric != SmnnMetric::kInformation) continue;
-    SCOPED_TRACE(c.name);
-    const Smnn net(c.params, "smnn");
-    SmnnState s = net.Initial(9);
-    for (const Sample& p : PressAndRelease(20000, 6)) net.Learn(s, net.Evaluate(s, p.x, p.v), p.target);
-    ASSERT_GT(s.updates, 500);
-    ASSERT_EQ(s.metric.rows(), s.metric_rows.rows());
-    EXPECT_TRUE(SameBits(s.metric, MetricMatrix(s.metric_rows)));
-    EXPECT_FALSE(s.metric.isDiagonal(1e-12));  // learning has filled it in
-  }
-}
-
-// The forward pass against a straightforward implementation: std::tanh, Eigen products.
-// Tolerances: each τ_i differs from std::tanh by at most a few units of 1e-16 (both are
-// within rounding of tanh), and every sum carries n roundings, so each output is held
-// to 1e-14 times the sum of the magnitudes of its terms.
+// The forward pass against a straightforward implementation: std::tanh, sums in order
+// of i, gᵀ(Pg) through Eigen. Tolerance: each τ_i is within 3e-16 of tanh (both
+// implementations), and a sum of n terms carries at most n roundings of ε = 1.1e-16
+// relative to the sum of the magnitudes of its terms, in either implementation; with
+// n ≤ 26 here, 2·(26 + 3)·ε < 1e-14, so each output is held to 1e-14 × Σ|terms|.
+// Measured: at most 3.5e-16 × Σ|terms|.
 TEST_P(SmnnKernelTest, ForwardPassMatchesAStraightforwardImplementation) {
   const SmnnParams& prm = GetParam().params;
+  double worst = 0.0;  // |difference| / Σ|terms|
   for (const SmnnIsa isa : {SmnnIsa::kBaseline, SmnnIsa::kAvx2}) {
     const Smnn net(prm, "smnn", isa);
     SmnnState s = net.Initial(4);
@@ -153,14 +142,66 @@ TEST_P(SmnnKernelTest, ForwardPassMatchesAStraightforwardImplementation) {
       ASSERT_NEAR(e.force, force, 1e-14 * force_scale);
       ASSERT_NEAR(e.stiffness * scale, dx, 1e-14 * dx_scale);
       ASSERT_NEAR(e.damping * prm.input.velocity_scale, dv, 1e-14 * dv_scale);
+      worst = std::max({worst, std::abs(e.force - force) / force_scale, std::abs(e.stiffness * scale - dx) / dx_scale,
+                        std::abs(e.damping * prm.input.velocity_scale - dv) / dv_scale});
       if (prm.metric == SmnnMetric::kInformation) {
         const Eigen::MatrixXd P = s.metric.topLeftCorner(n, n);
         const double gpg = g.dot(P * g);
         const double gpg_scale = g.cwiseAbs().dot(P.cwiseAbs() * g.cwiseAbs());
         ASSERT_NEAR(e.stiffness_var * scale * scale, gpg, 1e-14 * gpg_scale);
+        worst = std::max(worst, std::abs(e.stiffness_var * scale * scale - gpg) / gpg_scale);
       }
       net.Learn(s, e, p.target);
     }
+  }
+  std::printf("worst difference %.2e of the sum of magnitudes\n", worst);
+}
+
+// The kernels' tanh against the exact value (long double tanhl, 64-bit significand),
+// read through the product: with W1's x and ẋ columns zero, neuron i's activation is its
+// bias weight exactly. Points: a dense sweep of [−25, 25], tiny and huge magnitudes, and
+// the special values. Bound: 4 units in the last place relative (measured: 2.6, i.e.
+// 3e-16 absolute at most; std::tanh: 1.9; the former 1 − 2/(e^{2a} + 1) with std::exp:
+// 3.3e-16 absolute, but unbounded relative error near 0).
+TEST(SmnnKernel, TanhIsWithinRoundingOfTheExactValue) {
+  SmnnParams p;
+  p.input.position_scale = 1.0;
+  std::vector<double> points;
+  for (int k = -250000; k <= 250000; ++k) points.push_back(k * 1e-4 + 1.234567e-9 * (k % 7));
+  for (double a = 1e-300; a < 1e3; a *= 1.37) {
+    points.push_back(a);
+    points.push_back(-a);
+  }
+  for (const double a : {0.0, -0.0, 19.999, 20.0, 20.001, 1e308, std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::denorm_min()}) {
+    points.push_back(a);
+  }
+  for (const SmnnIsa isa : {SmnnIsa::kBaseline, SmnnIsa::kAvx2}) {
+    const Smnn net(p, "smnn", isa);
+    SmnnState s = net.Initial(1);
+    s.w1.col(0).setZero();
+    s.w1.col(1).setZero();
+    double worst = 0.0;
+    for (std::size_t start = 0; start < points.size(); start += p.neurons) {
+      for (int i = 0; i < p.neurons; ++i) s.w1(i, 2) = points[(start + i) % points.size()];
+      const SmnnEval e = net.Evaluate(s, 0.0, 0.0);
+      for (int i = 0; i < p.neurons; ++i) {
+        const double a = s.w1(i, 2);
+        const long double exact = tanhl(static_cast<long double>(a));
+        const double ulp = std::nextafter(std::abs(static_cast<double>(exact)), 2.0) - std::abs(static_cast<double>(exact));
+        const double err = static_cast<double>(std::abs(static_cast<long double>(e.hidden(i)) - exact)) /
+                           (ulp > 0.0 ? ulp : std::numeric_limits<double>::denorm_min());
+        ASSERT_LE(err, 4.0) << "tanh(" << a << ") = " << e.hidden(i);
+        if (a != 0.0) {  // (−0 enters the sum as +0)
+          ASSERT_EQ(std::signbit(e.hidden(i)), std::signbit(a)) << a;
+        }
+        worst = std::max(worst, err);
+      }
+    }
+    RecordProperty(isa == SmnnIsa::kAvx2 ? "worst_ulp_avx2" : "worst_ulp_baseline", std::to_string(worst));
+    std::printf("worst error %.3f ulp\n", worst);
+    s.w1(0, 2) = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_TRUE(std::isnan(net.Evaluate(s, 0.0, 0.0).hidden(0)));
   }
 }
 

@@ -108,7 +108,6 @@ SmnnState Smnn::Initial(std::uint64_t seed) const {
   for (int i = 0; i < p_.neurons; ++i) s.w2(i) = uniform();
   if (p_.metric == SmnnMetric::kInformation) {
     s.metric = MetricMatrix::Identity(p_.neurons, p_.neurons) * p_.metric_init;
-    s.metric_rows = s.metric;
   }
   return s;
 }

@@ -1,20 +1,10 @@
 #include "smnn_kernel.h"
 
-#include <algorithm>
-#include <cmath>
 #include <cstddef>
 #include <cstring>
 
 namespace haptics::detail {
 namespace {
-
-// tanh through one exp, 1 − 2/(e^{2a} + 1): about half the cost of std::tanh, and the
-// step's costliest call (one per neuron). |a| is clamped at 20, where tanh is 1 to
-// double precision, so e^{2a} cannot overflow; the absolute error is below 1e-16.
-inline double Tanh(double a) {
-  const double clamped = std::clamp(a, -20.0, 20.0);
-  return 1.0 - 2.0 / (std::exp(2.0 * clamped) + 1.0);
-}
 
 // Four doubles, as GCC and Clang vector extensions: each operator is the IEEE operation
 // on every lane, exactly as on a scalar. The compiler maps it to one AVX register or to
@@ -29,13 +19,71 @@ constexpr int kLanes = 4;
 }
 [[gnu::always_inline]] inline void Store(double* p, V4 v) { std::memcpy(p, &v, sizeof v); }
 
+using V4Bits = long long __attribute__((vector_size(32)));
+
+[[gnu::always_inline]] inline V4 Select(V4Bits mask, V4 yes, V4 no) {
+  return (V4)(((V4Bits)yes & mask) | ((V4Bits)no & ~mask));
+}
+
+// tanh on four lanes, f = tanh of (8), with a relative error of a few units in the last
+// place everywhere (tests: SmnnKernel.TanhIsWithinRoundingOfTheExactValue):
+//
+//   tanh|a| = −m / (m + 2),  m = e^{−2|a|} − 1,  sign restored from a
+//
+// with |a| clamped at 20 (tanh is 1 to double precision there). e^y − 1 for y = −2|a|:
+// y = k ln2 + r, |r| ≤ ln2/2 (k rounded to nearest; ln2 in two parts, the first with
+// trailing zeros so that k·ln2_hi is exact), e^r − 1 = r·q(r) with q the Taylor series
+// of (e^r − 1)/r through r¹² (truncation below 2e-17 relative), and
+// m = 2^k·(e^r − 1) + (2^k − 1), exact scaling, which is e^r − 1 itself when k = 0, so
+// small |a| keep their full relative accuracy. NaN propagates, ±0 and ±inf map to
+// ±0 and ±1. Only +, −, ×, ÷ and bit operations: the result is the same on every
+// instruction set.
+[[gnu::always_inline]] inline V4 Tanh4(V4 a) {
+  constexpr double kClamp = 20.0;
+  constexpr double kLog2e = 0x1.71547652b82fep0;
+  constexpr double kLn2Hi = 0x1.62e42fee00000p-1;  // 33 significant bits
+  constexpr double kLn2Lo = 0x1.a39ef35793c76p-33;
+  constexpr double kRound = 0x1.8p52;  // adding it rounds |x| < 2^51 to an integer
+  constexpr long long kSign = static_cast<long long>(0x8000000000000000ULL);
+  const V4Bits sign = (V4Bits)a & kSign;
+  V4 x = (V4)((V4Bits)a & ~kSign);  // |a|
+  x = Select(x > kClamp, V4{} + kClamp, x);
+  const V4 y = -2.0 * x;  // exact
+  V4 kd = y * kLog2e + kRound;
+  const V4Bits k_bits = (V4Bits)kd;  // k in the low bits
+  kd -= kRound;                       // k as a double, exact
+  const V4 r = (y - kd * kLn2Hi) - kd * kLn2Lo;
+  // Σ_{j=0}^{12} r^j/(j+1)!, Horner.
+  V4 q = V4{} + 1.0 / 6227020800.0;
+  q = q * r + 1.0 / 479001600.0;
+  q = q * r + 1.0 / 39916800.0;
+  q = q * r + 1.0 / 3628800.0;
+  q = q * r + 1.0 / 362880.0;
+  q = q * r + 1.0 / 40320.0;
+  q = q * r + 1.0 / 5040.0;
+  q = q * r + 1.0 / 720.0;
+  q = q * r + 1.0 / 120.0;
+  q = q * r + 1.0 / 24.0;
+  q = q * r + 1.0 / 6.0;
+  q = q * r + 0.5;
+  q = q * r + 1.0;
+  const V4 em1 = r * q;                                          // e^r − 1
+  const V4 scale = (V4)((k_bits << 52) + (1023LL << 52));        // 2^k, −58 ≤ k ≤ 0
+  const V4 m = scale * em1 + (scale - 1.0);                      // e^y − 1
+  const V4 t = -m / (m + 2.0);                                   // ≥ 0
+  return (V4)(((V4Bits)t & ~kSign) | sign);
+}
+
+// Σ of the four lanes, in a fixed order.
+[[gnu::always_inline]] inline double Sum(V4 v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
 // The kernels take their arrays as restrict pointers (W1, W2, P, the evaluation and the
 // vectors passed in never overlap). Neurons go four at a time, then one at a time for
 // the rest. kN > 0: the neuron count is that constant (loops unroll, accumulators stay
 // in registers); kN = 0: it is the run-time n.
 template <int kN>
 [[gnu::always_inline]] inline ForwardSums ForwardKernel(int n_runtime, const double* __restrict w1,
-                                                        const double* __restrict w2, const double* __restrict rows,
+                                                        const double* __restrict w2, const double* __restrict p,
                                                         double x0, double x1, bool bias, double* __restrict tau,
                                                         double* __restrict g) {
   const int n = kN > 0 ? kN : n_runtime;
@@ -43,52 +91,55 @@ template <int kN>
   const double* w1x = w1;  // W1 is column-major n × p: the x, ẋ and bias columns
   const double* w1v = w1 + n;
   const double* w1b = w1 + 2 * n;
-  for (int i = 0; i < n; ++i) {
-    double a = w1x[i] * x0 + w1v[i] * x1;
-    if (bias) a += w1b[i];
-    tau[i] = Tanh(a);  // (8)
-  }
-  double out[kMaxNeurons], gain_x[kMaxNeurons], gain_v[kMaxNeurons];
+  const V4 zero{0.0, 0.0, 0.0, 0.0};
+  V4 force = zero, dx = zero, dv = zero;
   for (int b = 0; b < vector_end; b += kLanes) {
-    const V4 t = Load(tau + b), wx = Load(w1x + b), wo = Load(w2 + b);
-    Store(out + b, wo * t);
+    const V4 wx = Load(w1x + b), wv = Load(w1v + b), wo = Load(w2 + b);
+    V4 a = wx * x0 + wv * x1;
+    if (bias) a += Load(w1b + b);
+    const V4 t = Tanh4(a);  // (8)
+    Store(tau + b, t);
+    force += wo * t;                // (9)
     const V4 slope = 1.0 - t * t;  // f'(a_i)
     Store(g + b, slope * wx);      // ∂τ_i/∂x·scale
     const V4 gain = wo * slope;
-    Store(gain_x + b, gain * wx);
-    Store(gain_v + b, gain * Load(w1v + b));
+    dx += gain * wx;
+    dv += gain * wv;
   }
-  for (int i = vector_end; i < n; ++i) {
-    const double t = tau[i];
-    out[i] = w2[i] * t;
-    const double slope = 1.0 - t * t;
-    g[i] = slope * w1x[i];
-    const double gain = w2[i] * slope;
-    gain_x[i] = gain * w1x[i];
-    gain_v[i] = gain * w1v[i];
+  ForwardSums sums{Sum(force), Sum(dx), Sum(dv), 0.0};
+  if (vector_end < n) {  // the last n mod 4 neurons, through the same tanh
+    V4 a = zero;
+    for (int i = vector_end; i < n; ++i) {
+      a[i - vector_end] = w1x[i] * x0 + w1v[i] * x1;
+      if (bias) a[i - vector_end] += w1b[i];
+    }
+    const V4 t = Tanh4(a);
+    for (int i = vector_end; i < n; ++i) {
+      tau[i] = t[i - vector_end];
+      sums.force += w2[i] * tau[i];
+      const double slope = 1.0 - tau[i] * tau[i];
+      g[i] = slope * w1x[i];
+      const double gain = w2[i] * slope;
+      sums.dx += gain * w1x[i];
+      sums.dv += gain * w1v[i];
+    }
   }
-  ForwardSums sums;  // sequential: the order of the sums is part of the result
-  for (int i = 0; i < n; ++i) {
-    sums.force += out[i];  // (9)
-    sums.dx += gain_x[i];
-    sums.dv += gain_v[i];
-  }
-  if (rows != nullptr) {
-    // (gᵀP)_j = Σ_i g_i P_ij in order of i, all j at once over the rows of P.
+  if (p != nullptr) {
+    // gᵀPg = Σ_i g_i (P g)_i, P g over the columns of P (all i at once, in order of j).
     V4 pg[kMaxNeurons / kLanes];
     double pg_rest[kLanes];
-    for (int b = 0; b < blocks; ++b) pg[b] = V4{0.0, 0.0, 0.0, 0.0};
-    for (int j = vector_end; j < n; ++j) pg_rest[j - vector_end] = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double gi = g[i];
-      const double* row = rows + static_cast<std::ptrdiff_t>(i) * n;
-      for (int b = 0; b < blocks; ++b) pg[b] += Load(row + b * kLanes) * gi;
-      for (int j = vector_end; j < n; ++j) pg_rest[j - vector_end] += row[j] * gi;
+    for (int b = 0; b < blocks; ++b) pg[b] = zero;
+    for (int i = vector_end; i < n; ++i) pg_rest[i - vector_end] = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double gj = g[j];
+      const double* column = p + static_cast<std::ptrdiff_t>(j) * n;
+      for (int b = 0; b < blocks; ++b) pg[b] += Load(column + b * kLanes) * gj;
+      for (int i = vector_end; i < n; ++i) pg_rest[i - vector_end] += column[i] * gj;
     }
-    double terms[kMaxNeurons];
-    for (int b = 0; b < blocks; ++b) Store(terms + b * kLanes, Load(g + b * kLanes) * pg[b]);
-    for (int j = vector_end; j < n; ++j) terms[j] = g[j] * pg_rest[j - vector_end];
-    for (int j = 0; j < n; ++j) sums.gpg += terms[j];
+    V4 quadratic = zero;
+    for (int b = 0; b < blocks; ++b) quadratic += Load(g + b * kLanes) * pg[b];
+    sums.gpg = Sum(quadratic);
+    for (int i = vector_end; i < n; ++i) sums.gpg += g[i] * pg_rest[i - vector_end];
   }
   return sums;
 }
@@ -110,36 +161,26 @@ template <int kN>
   for (int b = 0; b < blocks; ++b) Store(out + b * kLanes, acc[b]);
 }
 
-// P_ij ← (P_ij − a_i b_j)·f over one storage order: `outer` indexes the contiguous runs
-// (columns of the column-major P with u = a, w = b; rows of the copy with u = b, w = a).
 template <int kN>
-[[gnu::always_inline]] inline void RankOne(int n, double* __restrict p, const double* __restrict inner,
-                                           const double* __restrict outer, double f, bool inner_first) {
-  const int blocks = (kN > 0 ? kN : n) / kLanes, vector_end = blocks * kLanes;
-  for (int k = 0; k < n; ++k) {
-    double* run = p + static_cast<std::ptrdiff_t>(k) * n;
-    const double o = outer[k];
-    // The product a_i b_j in the operand order of the scalar form (commutative anyway).
-    for (int b = 0; b < blocks; ++b) {
-      const V4 u = Load(inner + b * kLanes);
-      Store(run + b * kLanes, (Load(run + b * kLanes) - (inner_first ? u * o : o * u)) * f);
-    }
-    for (int i = vector_end; i < n; ++i) run[i] = (run[i] - (inner_first ? inner[i] * o : o * inner[i])) * f;
-  }
-}
-
-template <int kN>
-[[gnu::always_inline]] inline void UpdateKernel(int n_runtime, double* __restrict columns, double* __restrict rows,
-                                                const double* __restrict a, const double* __restrict b, double f) {
+[[gnu::always_inline]] inline void UpdateKernel(int n_runtime, double* __restrict columns, const double* __restrict a,
+                                                const double* __restrict b, double f) {
   const int n = kN > 0 ? kN : n_runtime;
-  RankOne<kN>(n, columns, a, b, f, true);  // column j: P_ij for all i
-  RankOne<kN>(n, rows, b, a, f, false);    // row i of the copy: P_ij for all j
+  const int blocks = n / kLanes, vector_end = blocks * kLanes;
+  for (int j = 0; j < n; ++j) {  // column j: P_ij for all i
+    double* column = columns + static_cast<std::ptrdiff_t>(j) * n;
+    const double bj = b[j];
+    for (int k = 0; k < blocks; ++k) {
+      double* run = column + k * kLanes;
+      Store(run, (Load(run) - Load(a + k * kLanes) * bj) * f);
+    }
+    for (int i = vector_end; i < n; ++i) column[i] = (column[i] - a[i] * bj) * f;
+  }
 }
 
 template <int kN>
 [[gnu::always_inline]] inline ForwardSums Forward(const SmnnState& s, int n, bool bias, bool information,
                                                   SmnnEval& e) {
-  return ForwardKernel<kN>(n, s.w1.data(), s.w2.data(), information ? s.metric_rows.data() : nullptr, e.input(0),
+  return ForwardKernel<kN>(n, s.w1.data(), s.w2.data(), information ? s.metric.data() : nullptr, e.input(0),
                            e.input(1), bias, e.hidden.data(), e.slope_x.data());
 }
 
@@ -155,10 +196,8 @@ constexpr int kTableNeurons = 12;  // Table I
     n == kTableNeurons ? TimesKernel<kTableNeurons>(n, p, h, out) : TimesKernel<0>(n, p, h, out);           \
   }                                                                                                         \
   ATTR void Update##SUFFIX(SmnnState& s, int n, const double* a, const double* b, double f) {               \
-    double* columns = s.metric.data();                                                                      \
-    double* rows = s.metric_rows.data();                                                                    \
-    n == kTableNeurons ? UpdateKernel<kTableNeurons>(n, columns, rows, a, b, f)                             \
-                       : UpdateKernel<0>(n, columns, rows, a, b, f);                                        \
+    double* p = s.metric.data();                                                                            \
+    n == kTableNeurons ? UpdateKernel<kTableNeurons>(n, p, a, b, f) : UpdateKernel<0>(n, p, a, b, f);       \
   }                                                                                                         \
   constexpr SmnnKernels k##SUFFIX##Kernels{Forward##SUFFIX, Times##SUFFIX, Update##SUFFIX};
 

@@ -1,16 +1,22 @@
 // The SMNN's per-sample arithmetic over contiguous storage (internal to smnn.cpp).
 //
-//   Forward   (8), (9), the sums of (30) and gᵀPg in one pass over W1, W2 and the
-//             row-major copy of P
-//   Times     P·T_H over the column-major P
-//   Update    P ← (P − a bᵀ)·f on both copies of P (rank one; f = 1 is exact)
+//   Forward   (8), (9), the sums of (30) and gᵀPg in one pass over W1, W2 and P
+//   Times     P·T_H
+//   Update    P ← (P − a bᵀ)·f (rank one; f = 1 is exact)
 //
-// Each kernel is compiled for n = 12 (Table I) with its loops unrolled, and for any n up
-// to kMaxNeurons, and each of those for baseline x86-64 and for AVX2; the Smnn picks one
-// set when it is built. Every path performs the same IEEE operations in the same order
-// as the plain loops they replaced: elementwise work is vectorized, reductions stay
-// sequential, and FMA is not enabled (no contraction), so every path gives bit-identical
-// results.
+// Neurons go four at a time in vectors (the last n mod 4 one at a time), tanh is the
+// four-lane Tanh4 in smnn_kernel.cpp (within 2.6 units in the last place of the exact
+// value; std::tanh is within 1.9). Each kernel is compiled for n = 12 (Table I) with its
+// loops unrolled and for any n up to kMaxNeurons, and each of those for baseline x86-64
+// and for AVX2; the Smnn picks one set when it is built.
+//
+// Reassociation: the sums over neurons in (9), (30) and gᵀPg are taken in four lanes,
+// each lane in order of i, the lanes then added as (l0 + l1) + (l2 + l3); gᵀPg is
+// Σ_i g_i (Pg)_i (P's columns) where a plain loop might take Σ_j (gᵀP)_j g_j. The results
+// differ from sequential sums by rounding only (at most about n·ε·Σ|terms|; tests:
+// SmnnKernelTest.ForwardPassMatchesAStraightforwardImplementation). The order is fixed
+// in the code, not left to the compiler, and FMA is not enabled, so every instruction
+// set gives bit-identical results (SmnnKernelTest.InstructionSetPathsAreBitIdentical).
 #pragma once
 
 #include "haptics/smnn.h"
@@ -29,7 +35,7 @@ struct SmnnKernels {
   ForwardSums (*forward)(const SmnnState& s, int n, bool bias, bool information, SmnnEval& e);
   //! out = P h (column-major P, sequential over the columns).
   void (*times)(const SmnnState& s, int n, const double* h, double* out);
-  //! P_ij ← (P_ij − a_i b_j)·f on s.metric and s.metric_rows alike.
+  //! P_ij ← (P_ij − a_i b_j)·f on s.metric.
   void (*update)(SmnnState& s, int n, const double* a, const double* b, double f);
 };
 

@@ -98,7 +98,6 @@ using InputVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxInputs, 1>;
 using HiddenVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxNeurons, 1>;
 using InputWeights = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxNeurons, kMaxInputs>;
 using MetricMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxNeurons, kMaxNeurons>;
-using MetricRows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, kMaxNeurons, kMaxNeurons>;
 
 struct InputScaling {
   double position_offset = 0.0;  //!< subtracted from x [m] (unless origin_force latches one)
@@ -171,7 +170,6 @@ struct SmnnState {
   InputWeights w1;           //!< W1 (n × p)
   HiddenVector w2;           //!< W2 (n × 1)
   MetricMatrix metric;       //!< P (n × n), information metric only
-  MetricRows metric_rows;    //!< the same P stored row by row (gᵀP reads rows, P T_H columns)
   double origin = 0.0;       //!< latched position origin [m] (origin_latched)
   double scale = 0.0;        //!< latched position unit [m] (scale_latched)
   bool origin_latched = false;
