@@ -24,14 +24,4 @@ Observer::Observer(const ObserverParams& params, double sample_time, std::string
 
 ObserverState Observer::Initial(double velocity) const { return {p_.cutoff * p_.mass_nominal * velocity}; }
 
-double Observer::Estimate(const ObserverState& s, double velocity) const {
-  return s.z - p_.cutoff * p_.mass_nominal * velocity;
-}
-
-void Observer::Update(ObserverState& s, double current, double velocity) const {
-  const double friction = FrictionForce(p_.viscous, p_.coulomb, p_.coulomb_velocity, velocity);
-  const double u = p_.kt_nominal * current + p_.cutoff * p_.mass_nominal * velocity - friction;
-  s.z += blend_ * (u - s.z);
-}
-
 }  // namespace haptics

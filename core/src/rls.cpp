@@ -5,6 +5,17 @@
 #include "haptics/check.h"
 
 namespace haptics {
+namespace {
+
+// True when every coefficient is finite: x·0 is ±0 for finite x and NaN for ±inf and
+// NaN, and the sum keeps a NaN. One vectorized pass instead of a compare and branch
+// per coefficient.
+template <class Derived>
+bool AllFinite(const Eigen::DenseBase<Derived>& m) {
+  return (m.derived().array() * 0.0).sum() == 0.0;
+}
+
+}  // namespace
 
 void RlsParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "forgetting"), forgetting, 0.9, 1.0);
@@ -31,7 +42,7 @@ void RlsStep(RlsFit& fit, const Eigen::Vector3d& phi, double y, const RlsParams&
   const double cap = 3.0 * p.initial_variance;
   if (covariance.trace() > cap) covariance *= cap / covariance.trace();
   const Eigen::Vector3d theta = fit.theta + gain * error;
-  if (!theta.allFinite() || !covariance.allFinite() || !std::isfinite(error)) return;  // keep the last good fit
+  if (!AllFinite(theta) || !AllFinite(covariance) || !std::isfinite(error)) return;  // keep the last good fit
   fit.theta = theta;
   fit.covariance = covariance;
   fit.residual_var += (error * error - fit.residual_var) / p.residual_samples;

@@ -24,6 +24,8 @@
 
 #include <string_view>
 
+#include "haptics/plant.h"
+
 namespace haptics {
 
 struct ObserverParams {
@@ -50,9 +52,15 @@ class Observer {
   //! State with zero estimate for a motor moving at `velocity`.
   ObserverState Initial(double velocity) const;
   //! Current estimate F̂[k] = z[k] − g Mn ẋ[k] [N]. Real-time safe.
-  double Estimate(const ObserverState& s, double velocity) const;
+  double Estimate(const ObserverState& s, double velocity) const {
+    return s.z - p_.cutoff * p_.mass_nominal * velocity;
+  }
   //! z[k] → z[k+1] with the current reference applied over this sample. Real-time safe.
-  void Update(ObserverState& s, double current, double velocity) const;
+  void Update(ObserverState& s, double current, double velocity) const {
+    const double friction = FrictionForce(p_.viscous, p_.coulomb, p_.coulomb_velocity, velocity);
+    const double u = p_.kt_nominal * current + p_.cutoff * p_.mass_nominal * velocity - friction;
+    s.z += blend_ * (u - s.z);
+  }
 
   const ObserverParams& params() const { return p_; }
 
