@@ -81,7 +81,8 @@ RlsEstimate RlsEstimator::Estimate(RlsState& s) const {
   RlsEstimate e;
   const double k = s.fit.theta(0) / p_.position_scale;
   e.b = s.fit.theta(1) / p_.velocity_scale;
-  e.k_sd = std::sqrt(std::max(0.0, RlsVariance(s.fit, Eigen::Vector3d::UnitX()))) / p_.position_scale;
+  // RlsVariance with g = e_x: σ² P₀₀ (the product with a unit vector is exact).
+  e.k_sd = std::sqrt(std::max(0.0, s.fit.residual_var * s.fit.covariance(0, 0))) / p_.position_scale;
   e.ok = s.in_contact && s.fit.updates > 0 && std::isfinite(k) && e.k_sd <= p_.sd_ratio * std::abs(k);
   if (e.ok) s.k_held = k;
   e.k = e.ok ? k : s.k_held;
