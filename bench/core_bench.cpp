@@ -1,7 +1,7 @@
-// Core benchmarks. Targets (README): one full Experiment::Step with the SMNN learning
-// (12 neurons) plus stiffness and RLS in a median of ≤ 300 ns; the wall time of a 10 s
-// simulated run. Run: ./build/bench/core_bench --benchmark_repetitions=5
-//   --benchmark_report_aggregates_only=true
+// Core benchmarks. Targets (README "Benchmarks"): one full Experiment::Step with the SMNN
+// learning (12 neurons) plus stiffness, its confidence and the baselines in a median of
+// ≤ 120 ns; the wall time of a 10 s simulated run. Run: ./build/bench/core_bench
+//   --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include "haptics/config.h"
