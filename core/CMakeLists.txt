@@ -31,9 +31,9 @@ target_include_directories(haptics_sim PUBLIC include)
 target_include_directories(haptics_sim BEFORE PRIVATE no_json)
 target_link_libraries(haptics_sim PUBLIC Eigen3::Eigen)
 target_compile_options(haptics_sim PRIVATE ${HAPTICS_WARNINGS})
-# The SMNN kernels' four-lane vectors never cross a non-inlined call, so GCC's note that
-# passing them by value differs between AVX and SSE builds does not apply.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+# The SMNN kernels' four-lane vectors never cross a non-inlined call, so the compilers'
+# note that passing them by value differs between AVX and SSE builds does not apply.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(src/smnn_kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 endif()
 
