@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "haptics/check.h"
@@ -138,6 +139,26 @@ TEST(Rls, HeldForceIsNotIdentified) {
   RlsState s = rls.Initial();
   for (int n = 0; n < 20000; ++n) rls.Update(s, 1.5e-3, 0.0, 3.0 + 1e-3 * std::sin(n * 0.01), true);
   EXPECT_FALSE(rls.Estimate(s).ok);
+}
+
+// A step whose new θ or P would not be finite is skipped: the fit stays as it was. Here
+// the gain P φ/(λ + φᵀPφ) is 50 on θ₀ (φ = [0.01, 0, 0], P = 10⁴ I) and the error is
+// near the largest double, so θ₀ overflows while the error itself is finite.
+TEST(Rls, StepThatWouldOverflowKeepsTheLastGoodFit) {
+  const RlsParams p;
+  RlsFit fit = InitialFit(p);
+  const Eigen::Vector3d phi(0.01, 0.0, 0.0);
+  RlsFit moved = fit;
+  RlsStep(moved, phi, 1.0, p);  // an ordinary step changes the fit
+  EXPECT_EQ(moved.updates, 1);
+  EXPECT_NE(moved.theta(0), fit.theta(0));
+  RlsStep(fit, phi, 1.7e308, p);
+  EXPECT_EQ(fit.updates, 0);
+  EXPECT_EQ(fit.theta, Eigen::Vector3d::Zero());
+  EXPECT_EQ(fit.covariance, p.initial_variance * Eigen::Matrix3d::Identity());
+  EXPECT_EQ(fit.residual_var, 0.0);
+  RlsStep(moved, phi, std::numeric_limits<double>::quiet_NaN(), p);  // a non-finite force too
+  EXPECT_EQ(moved.updates, 1);
 }
 
 TEST(Rls, RejectsBadParamsNamingThePath) {

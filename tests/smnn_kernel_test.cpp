@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -42,6 +43,8 @@ std::vector<KernelCase> KernelCases() {
           {"memorization", MemorizationSmnnParams()}};
 }
 
+void PrintTo(const KernelCase& c, std::ostream* os) { *os << c.name; }
+
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 template <class M>
@@ -71,6 +74,19 @@ std::vector<Sample> PressAndRelease(int count, std::uint64_t seed) {
     out.push_back({x, v, std::max(0.0, 6000.0 * (x - 1e-3)) + noise(rng)});
   }
   return out;
+}
+
+// kAuto takes AVX2 exactly when the CPU has it; kBaseline is always the baseline.
+TEST(SmnnKernel, AutoTakesAvx2WhereTheCpuHasIt) {
+  const SmnnParams p = IdentifyingSmnnParams();
+  EXPECT_EQ(Smnn(p, "smnn", SmnnIsa::kBaseline).isa(), SmnnIsa::kBaseline);
+#if defined(__x86_64__) && defined(__GNUC__)
+  const SmnnIsa expected = __builtin_cpu_supports("avx2") ? SmnnIsa::kAvx2 : SmnnIsa::kBaseline;
+#else
+  const SmnnIsa expected = SmnnIsa::kBaseline;
+#endif
+  EXPECT_EQ(Smnn(p).isa(), expected);
+  EXPECT_EQ(Smnn(p, "smnn", SmnnIsa::kAvx2).isa(), expected);
 }
 
 class SmnnKernelTest : public ::testing::TestWithParam<KernelCase> {};

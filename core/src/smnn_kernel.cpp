@@ -216,7 +216,7 @@ HAPTICS_KERNEL_SET(Avx2, [[gnu::target("avx2")]])
 
 const SmnnKernels& SelectSmnnKernels(SmnnIsa isa) {
 #ifdef HAPTICS_HAVE_AVX2_KERNELS
-  if (isa == SmnnIsa::kAvx2 || (isa == SmnnIsa::kAuto && __builtin_cpu_supports("avx2"))) return kAvx2Kernels;
+  if (isa != SmnnIsa::kBaseline && __builtin_cpu_supports("avx2")) return kAvx2Kernels;  // kAvx2 falls back
 #else
   (void)isa;
 #endif
