@@ -27,7 +27,7 @@ const PAPER_LAW = {
   },
 };
 
-window.__paper = { ready: false, job: null, charts: null };
+window.__paper = { ready: false, job: null, charts: null, paperLaw: PAPER_LAW };
 let current = null;
 
 function setState(state, text, progress) {
@@ -63,6 +63,10 @@ async function follow(id) {
   url.searchParams.set('job', id);
   url.searchParams.delete('run');
   history.replaceState(null, '', url);
+  // The form shows what this result ran with, so that Run repeats it.
+  $('duration').value = String(result.duration);
+  $('epochs').value = String(result.epochs);
+  $('law').value = result.config?.estimator?.smnn?.metric === 'euclidean' ? 'paper' : 'default';
   const { charts } = window.PaperFigures.render($('paper-root'), result, uPlot);
   Object.assign(window.__paper, { ready: true, result, charts });
 }

@@ -3,8 +3,8 @@
 // job worker, with progress by stage; its result is the figures' data.
 //
 //   POST /api/v1/reproductions  {"duration": 1-20 s (default 4), "epochs": 1-1000 (default
-//        the reproduction's 1000), "config": an object merged onto the default
-//        configuration (RFC 7386), e.g. {"estimator": …} or {"seed": 3}}
+//        the reproduction's 1000), "config": a configuration read as `hapticsim
+//        reproduce --config FILE` reads its file (default: config/default.json)}
 //   GET  /api/v1/jobs/{id}           state, progress, stage (handlers_jobs.cpp)
 //   GET  /api/v1/jobs/{id}/result    {config, duration, epochs, report, tables}
 #include <stdexcept>
@@ -42,8 +42,9 @@ ReproduceRequest ReadReproduce(const json& body) {
   ReproduceRequest req;
   r.Number("duration", req.duration, 1.0, kMaxDuration);
   r.Integer("epochs", req.epochs, 1, kMemorizationEpochs);
-  json base = DefaultConfigJson();
-  if (r.Has("config")) base.merge_patch(r.Object("config"));
+  // As `hapticsim reproduce --config FILE` reads its file: keys left out take the
+  // loader's defaults (a merge onto default.json would keep default keys the file omits).
+  const json base = r.Has("config") ? r.Object("config") : DefaultConfigJson();
   r.RejectUnknown();
   try {
     req.config = ToJson(LoadExperimentConfig(base));  // every error names its field

@@ -11,6 +11,7 @@ import { spawn } from 'node:child_process';
 import { mkdtempSync, mkdirSync, rmSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
+import { isDeepStrictEqual } from 'node:util';
 import { checkPaperPage, runHapticsim } from './paper_common.mjs';
 
 const serverBin = resolve(process.argv[2] || 'build/server/haptic-server');
@@ -103,6 +104,11 @@ async function main() {
   await page.waitForURL(/paper\.html/);
   check('the dashboard links to the Paper view', true, page.url());
 
+  // The page's "paper's exact law" is config/paper-exact.json.
+  const law = await page.evaluate(() => window.__paper.paperLaw);
+  const file = JSON.parse(readFileSync(join(root, 'config', 'paper-exact.json'), 'utf8'));
+  check('the page\'s paper law equals config/paper-exact.json', isDeepStrictEqual(law, file));
+
   // A bad duration typed into the form: the server's message next to the field.
   await page.fill('#duration', '99');
   await page.click('#btn-run');
@@ -149,6 +155,26 @@ async function main() {
   await page.reload({ waitUntil: 'load' });
   await page.waitForFunction(() => window.__paper.ready === true, null, { timeout: 20_000 });
   check('the linked URL redraws the job', (await page.locator('figure.paper-figure .uplot').count()) === 19);
+  check('the form shows what the job ran with', await page.inputValue('#duration') === String(DURATION)
+    && await page.inputValue('#epochs') === String(EPOCHS) && await page.inputValue('#law') === 'default');
+  // The paper's exact law through the same page: the page says which law ran.
+  await page.selectOption('#law', 'paper');
+  await page.click('#btn-run');
+  await page.waitForFunction((prev) => window.__paper.ready && window.__paper.job !== prev, job, { timeout: 60_000 })
+    .catch(async (e) => {
+      throw new Error(`${e.message}; page: ${await page.textContent('#job-state')} / ${await page.textContent('#err-config')}`
+        + ` / ${await page.textContent('#err-duration')}`);
+    });
+  const lawShown = await page.textContent('[data-config="law"]');
+  const smnn = await page.evaluate(() => window.__paper.result.config.estimator.smnn);
+  check('a run with the paper\'s exact law states it', /paper's exact law/.test(lawShown) && smnn.metric === 'euclidean'
+    && smnn.law_dt === 1e-4, lawShown);
+  const cliPaper = JSON.parse(await runHapticsim(hapticsim, ['reproduce', '--config', join(root, 'config', 'paper-exact.json'),
+    '--duration', String(DURATION), '--epochs', String(EPOCHS), '--json', '--quiet']));
+  const m = await checkPaperPage(page, cliPaper, { check: (name, ok, d) => check(`paper's law: ${name}`, ok, d),
+    shotPrefix: `${outDir}/paper-law-`, duration: DURATION, epochs: EPOCHS });
+  console.log(`  ${m} caption values compared with hapticsim reproduce --config config/paper-exact.json`);
+
   // The one expected: the browser logs the 422 of the bad duration above.
   const unexpected = errors.filter((e) => !/status of 422/.test(e));
   check('no console errors (but the bad input\'s 422)', unexpected.length === 0, unexpected.slice(0, 3).join(' | '));
