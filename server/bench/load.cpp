@@ -1,10 +1,12 @@
-// Load benchmark: for each N, runs N experiments in a real
-// server (in this process, on a loopback ephemeral port) with one streaming WebSocket
-// client each, and reports the simulated/wall ratio, overruns, drops and telemetry
-// latency step → client (p50/p99) over a measurement window. Bounded in count and time.
+// Load benchmark: for each N, runs N experiments in a real server (in this process, on
+// a loopback ephemeral port) with one streaming WebSocket client each, and reports over
+// a measurement window: the simulated/wall ratio, skipped steps and overruns, frame
+// drops, telemetry latency step → client (p50/p99), per real-time worker what it
+// carried, and the live-operator latency. Bounded in count (N ≤ 256) and time.
 //
-//   haptic-load-bench [--n 1,8,16,32] [--seconds 5] [--warmup 1] [--frame-hz 30] [--sample-hz 1000]
-//                     [--format binary32|binary64|json]
+//   haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]
+//                     [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]
+//                     [--max-load X] [--operator-hz 10]
 //
 // Wire bytes: each client counts the payload bytes of its telemetry messages and the
 // rows they carry (JSON: the rows array's length; binary: the header's row count);
@@ -14,12 +16,21 @@
 // Latency: each telemetry frame carries the CLOCK_MONOTONIC time of the step of its
 // first and last row ("mono_ns"); the client subtracts them from its receive time. The
 // newest row's latency is the pipeline delay; the oldest adds the batching (1/frame_hz).
+//
+// Operator latency: one more client, on load-0 (whose operator profile is `live`),
+// sends {"type":"operator","f_h":v} `operator-hz` times a second, each v new, and
+// measures the time from sending to the first telemetry frame whose newest row has
+// f_h = v; it counts the frames that arrived in between without it. It reads JSON.
+//
+// Target (at N = 256): sim/wall ≥ 0.999 for every experiment, skipped steps ≤ 0.1 % of
+// the steps owed, newest-row latency p99 ≤ 10 ms, no frame dropped.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -58,8 +69,10 @@ T ReadLe(const unsigned char* p, std::size_t offset) {
 class Client : public std::enable_shared_from_this<Client> {
  public:
   Client(net::io_context& ioc, Samples& out) : ws_(ioc), out_(out) {}
+  virtual ~Client() = default;
   void Connect(unsigned short port, const std::string& path, const std::string& subscribe) {
     beast::get_lowest_layer(ws_).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    beast::get_lowest_layer(ws_).socket().set_option(tcp::no_delay(true));
     ws_.handshake("127.0.0.1:" + std::to_string(port), path);
     ws_.write(net::buffer(subscribe));
     DoRead();
@@ -69,6 +82,10 @@ class Client : public std::enable_shared_from_this<Client> {
     beast::get_lowest_layer(ws_).socket().close(ec);
   }
   bool measuring = false;
+
+ protected:
+  virtual void OnTelemetry(std::string_view, std::int64_t) {}
+  websocket::stream<beast::tcp_stream> ws_;
 
  private:
   void DoRead() {
@@ -90,6 +107,7 @@ class Client : public std::enable_shared_from_this<Client> {
       // Rows are flat arrays of numbers: one '[' each after "rows":[.
       const auto r = text.find("\"rows\":[");
       rows = r == std::string_view::npos ? 0 : std::count(text.begin() + static_cast<std::ptrdiff_t>(r + 8), text.end(), '[');
+      OnTelemetry(text, now);
     }
     if (measuring && rows >= 0) {
       out_.newest_ms.push_back(static_cast<double>(now - last) * 1e-6);
@@ -101,9 +119,50 @@ class Client : public std::enable_shared_from_this<Client> {
     buf_.consume(buf_.size());
     DoRead();
   }
-  websocket::stream<beast::tcp_stream> ws_;
   beast::flat_buffer buf_;
   Samples& out_;
+};
+
+// The operator: sends a new live force now and then; measures until a frame shows it.
+class OperatorClient : public Client {
+ public:
+  using Client::Client;
+  std::vector<double> latency_ms;
+  long long frames_without = 0, unanswered = 0;
+
+  void Send(double value) {
+    if (pending_) ++unanswered;
+    value_ = value;
+    pending_ = true;
+    between_ = 0;
+    sent_ns_ = MonotonicNs();
+    const std::string msg = "{\"type\":\"operator\",\"f_h\":" + std::to_string(value) + "}";
+    beast::error_code ec;
+    ws_.write(net::buffer(msg), ec);
+  }
+
+ protected:
+  void OnTelemetry(std::string_view text, std::int64_t now) override {
+    if (!pending_) return;
+    const auto j = nlohmann::json::parse(text, nullptr, false);
+    if (j.is_discarded() || j["rows"].empty()) return;
+    const auto& fields = j["fields"];
+    const auto f = std::find(fields.begin(), fields.end(), "f_h") - fields.begin();
+    const double f_h = j["rows"].back()[static_cast<std::size_t>(f)].get<double>();
+    if (std::abs(f_h - value_) > 1e-9) {
+      ++between_;
+      return;
+    }
+    pending_ = false;
+    latency_ms.push_back(static_cast<double>(now - sent_ns_) * 1e-6);
+    frames_without = std::max(frames_without, between_);
+  }
+
+ private:
+  double value_ = 0;
+  bool pending_ = false;
+  long long between_ = 0;
+  std::int64_t sent_ns_ = 0;
 };
 
 double Quantile(std::vector<double> v, double q) {
@@ -119,10 +178,6 @@ haptics::server::HttpRequest Req(std::string method, std::string target, std::st
   return r;
 }
 
-nlohmann::json Get(haptics::server::App& app, const std::string& target) {
-  return nlohmann::json::parse(app.Handle(Req("GET", target)).body);
-}
-
 std::vector<int> ParseList(const std::string& s) {
   std::vector<int> out;
   std::stringstream ss(s);
@@ -131,11 +186,35 @@ std::vector<int> ParseList(const std::string& s) {
   return out;
 }
 
+// The loop's own counters of every experiment, read at one instant.
+struct Counters {
+  long long steps = 0, skipped = 0, overruns = 0, drops = 0;
+  int worker = -1;
+  double step_p50_ns = 0;
+};
+std::vector<Counters> Read(haptics::server::App& app, const std::vector<std::string>& ids) {
+  std::vector<Counters> out(ids.size());
+  for (const auto& [e, subs] : app.experiments().SnapshotAll()) {
+    const auto it = std::find(ids.begin(), ids.end(), e->id);
+    if (it == ids.end()) continue;
+    Counters& c = out[static_cast<std::size_t>(it - ids.begin())];
+    const auto& st = e->slot->stats;
+    c.steps = st.steps.load();
+    c.skipped = st.skipped_steps.load();
+    c.overruns = st.overruns.load();
+    c.worker = e->slot->worker.load();
+    c.step_p50_ns = st.step_ns.Quantile(0.5);
+    for (const auto& s : subs) c.drops += s->dropped_frames.load();
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<int> ns = {1, 8, 16, 32};
-  double seconds = 5, warmup = 1, frame_hz = 30, sample_hz = 1000;
+  std::vector<int> ns = {1, 32, 64, 128, 256};
+  double seconds = 10, warmup = 1, frame_hz = 30, sample_hz = 1000, max_load = -1, operator_hz = 10;
+  int workers = 0;
   std::string format = "binary32";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -144,9 +223,15 @@ int main(int argc, char** argv) {
     else if (a == "--warmup") warmup = std::stod(v);
     else if (a == "--frame-hz") frame_hz = std::stod(v);
     else if (a == "--sample-hz") sample_hz = std::stod(v);
+    else if (a == "--workers") workers = std::stoi(v);
+    else if (a == "--max-load") max_load = std::stod(v);
+    else if (a == "--operator-hz") operator_hz = std::stod(v);
     else if (a == "--format") format = v;
     else {
-      std::fprintf(stderr, "usage: haptic-load-bench [--n 1,8,16,32] [--seconds 5] [--warmup 1] [--frame-hz 30] [--sample-hz 1000] [--format binary32|binary64|json]\n");
+      std::fprintf(stderr,
+                   "usage: haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]\n"
+                   "                         [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]\n"
+                   "                         [--max-load X] [--operator-hz 10]\n");
       return 2;
     }
   }
@@ -158,10 +243,13 @@ int main(int argc, char** argv) {
   std::printf("format: %s\n", format.c_str());
   seconds = std::clamp(seconds, 0.5, 120.0);
   warmup = std::clamp(warmup, 0.0, 30.0);
+  operator_hz = std::clamp(operator_hz, 0.0, 100.0);
   spdlog::set_level(spdlog::level::warn);
-  std::printf("%4s %9s %9s %9s %8s %8s %8s %10s %10s %10s %10s %9s %9s %7s\n", "N", "ratio_min", "ratio_avg", "overruns",
-              "skipped", "drops", "frames", "lat_p50ms", "lat_p99ms", "old_p50ms", "old_p99ms", "step_p50", "step_p99", "B/row");
-  bool target_met = false, target_run = false;
+  std::printf("%4s %9s %9s %9s %8s %8s %6s %13s %9s %9s %9s %8s %7s %8s %8s %6s\n", "N", "ratio_min", "ratio_avg",
+              "skipped", "skip_%", "overruns", "drops", "frames/expect", "lat_p50", "lat_p99", "old_p99", "step_p50", "B/row",
+              "op_p50", "op_p99", "op_btw");
+  bool target_run = false, target_met = false;
+  std::string target_why;
   for (const int n : ns) {
     if (n < 1 || n > 256) continue;
     haptics::server::ServerConfig cfg;
@@ -173,6 +261,8 @@ int main(int argc, char** argv) {
     cfg.token = "";                              // requests go straight to App::Handle
     cfg.telemetry.frame_hz = frame_hz;
     cfg.telemetry.sample_hz = sample_hz;
+    cfg.realtime.workers = workers;
+    if (max_load >= 0) cfg.realtime.max_load = max_load, cfg.realtime.tick_budget = std::max(cfg.realtime.tick_budget, max_load);
     auto app = std::make_unique<haptics::server::App>(cfg);
     net::io_context server_ioc{1};
     std::shared_ptr<void> listener;
@@ -182,16 +272,22 @@ int main(int argc, char** argv) {
 
     app->Handle(Req("POST", "/api/v1/experiments/default/pause"));
     std::vector<std::string> ids;
+    std::string refused;
     for (int i = 0; i < n; ++i) {
-      const auto r = app->Handle(Req("POST", "/api/v1/experiments", "{\"id\":\"load-" + std::to_string(i) + "\"}"));
+      const std::string id = "load-" + std::to_string(i);
+      // load-0 takes live operator input (f_h is exactly the value sent: no hand damping).
+      const std::string config =
+          i == 0 && operator_hz > 0 ? ",\"config\":{\"operator\":{\"profile\":{\"type\":\"live\"},\"hand\":{\"damping\":0}}}" : "";
+      const auto r = app->Handle(Req("POST", "/api/v1/experiments", "{\"id\":\"" + id + "\"" + config + "}"));
       if (r.status != 201) {
-        std::fprintf(stderr, "create failed: %s\n", r.body.c_str());
-        return 1;
+        refused = "experiment " + std::to_string(i) + " refused (" + std::to_string(r.status) + "): " +
+                  nlohmann::json::parse(r.body).value("detail", r.body);
+        break;
       }
-      ids.push_back("load-" + std::to_string(i));
+      ids.push_back(id);
     }
     net::io_context client_ioc{1};
-    Samples samples;
+    Samples samples, operator_samples;
     std::vector<std::shared_ptr<Client>> clients;
     const std::string sub = "{\"type\":\"subscribe\",\"sample_hz\":" + std::to_string(sample_hz) +
                             ",\"frame_hz\":" + std::to_string(frame_hz) + "}";
@@ -200,53 +296,96 @@ int main(int argc, char** argv) {
       c->Connect(port, "/api/v1/experiments/" + id + "/stream?format=" + format, sub);
       clients.push_back(c);
     }
+    std::shared_ptr<OperatorClient> op;
+    if (operator_hz > 0 && !ids.empty()) {
+      op = std::make_shared<OperatorClient>(client_ioc, operator_samples);
+      op->Connect(port, "/api/v1/experiments/" + ids[0] + "/stream", sub);
+    }
     std::thread client_thread([&] { client_ioc.run(); });
     std::this_thread::sleep_for(std::chrono::duration<double>(warmup));
 
-    // Measurement window: deltas of the loop counters.
-    struct Snap { long long steps, overruns, skipped, drops; };
-    auto snap = [&](const std::string& id) {
-      const auto e = Get(*app, "/api/v1/experiments/" + id);
-      return Snap{e["stats"]["steps"].get<long long>(), e["stats"]["overruns"].get<long long>(),
-                  e["stats"]["skipped_steps"].get<long long>(), e["drops"]["frames"].get<long long>()};
-    };
-    std::vector<Snap> before;
-    for (const auto& id : ids) before.push_back(snap(id));
+    // Measurement window: deltas of the loop's own counters.
+    const auto before = Read(*app, ids);
+    std::vector<long long> worker_overruns0;
+    for (std::size_t w = 0; w < app->rt().worker_count(); ++w) worker_overruns0.push_back(app->rt().worker(w).stats().overruns.load());
     net::post(client_ioc, [&] { for (auto& c : clients) c->measuring = true; });
     const std::int64_t t0 = MonotonicNs();
-    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    const std::int64_t end = t0 + static_cast<std::int64_t>(seconds * 1e9);
+    for (int k = 1; MonotonicNs() < end; ++k) {
+      const std::int64_t next = operator_hz > 0 ? t0 + static_cast<std::int64_t>(k * 1e9 / operator_hz) : end;
+      std::this_thread::sleep_for(std::chrono::nanoseconds(std::max<std::int64_t>(0, std::min(next, end) - MonotonicNs())));
+      if (op && MonotonicNs() < end) net::post(client_ioc, [op, k] { op->Send(1.0 + 0.001 * k); });
+    }
     const std::int64_t t1 = MonotonicNs();
-    std::vector<Snap> after;
-    for (const auto& id : ids) after.push_back(snap(id));
+    const auto after = Read(*app, ids);
     net::post(client_ioc, [&] { for (auto& c : clients) c->measuring = false; });
-    const auto last = Get(*app, "/api/v1/experiments/" + ids.back());
 
     const double wall = static_cast<double>(t1 - t0) * 1e-9;
-    double rmin = 1e9, rsum = 0;
-    long long overruns = 0, skipped = 0, drops = 0;
+    const std::size_t W = app->rt().worker_count();
+    struct PerWorker { int experiments = 0; long long steps = 0, skipped = 0; double busy = 0; };
+    std::vector<PerWorker> per(W);
+    double rmin = ids.empty() ? 0 : 1e9, rsum = 0, p50sum = 0;
+    long long overruns = 0, skipped = 0, drops = 0, steps = 0;
     for (std::size_t i = 0; i < ids.size(); ++i) {
-      const double ratio = static_cast<double>(after[i].steps - before[i].steps) * 1e-4 / wall;
+      const long long d = after[i].steps - before[i].steps;
+      const double ratio = static_cast<double>(d) * 1e-4 / wall;
       rmin = std::min(rmin, ratio);
       rsum += ratio;
+      steps += d;
       overruns += after[i].overruns - before[i].overruns;
       skipped += after[i].skipped - before[i].skipped;
       drops += after[i].drops - before[i].drops;
+      p50sum += after[i].step_p50_ns;
+      const int w = after[i].worker;
+      if (w >= 0 && static_cast<std::size_t>(w) < W) {
+        PerWorker& p = per[static_cast<std::size_t>(w)];
+        p.experiments += 1;
+        p.steps += d;
+        p.skipped += after[i].skipped - before[i].skipped;
+        p.busy += static_cast<double>(d) * after[i].step_p50_ns * 1e-9 / wall;
+      }
     }
     client_ioc.stop();
     client_thread.join();
-    Samples s;
-    std::swap(s, samples);
-    std::printf("%4d %9.4f %9.4f %9lld %8lld %8lld %8lld %10.2f %10.2f %10.2f %10.2f %9.0f %9.0f %7.1f\n", n, rmin,
-                rsum / static_cast<double>(n), overruns, skipped, drops, s.frames, Quantile(s.newest_ms, 0.5),
-                Quantile(s.newest_ms, 0.99), Quantile(s.oldest_ms, 0.5), Quantile(s.oldest_ms, 0.99),
-                last["stats"]["step_ns"]["p50"].get<double>(), last["stats"]["step_ns"]["p99"].get<double>(),
-                s.rows ? static_cast<double>(s.bytes) / static_cast<double>(s.rows) : 0.0);
+    const double skip_pct = steps + skipped > 0 ? 100.0 * static_cast<double>(skipped) / static_cast<double>(steps + skipped) : 0;
+    const long long expected = static_cast<long long>(static_cast<double>(ids.size()) * frame_hz * wall);
+    const double lat_p99 = Quantile(samples.newest_ms, 0.99);
+    std::vector<double> op_ms = op ? op->latency_ms : std::vector<double>{};
+    char frames[32];
+    std::snprintf(frames, sizeof frames, "%lld/%lld", samples.frames, expected);
+    std::printf("%4zu %9.4f %9.4f %9lld %8.4f %8lld %6lld %13s %9.2f %9.2f %9.2f %8.0f %7.1f %8.2f %8.2f %6lld\n", ids.size(), rmin,
+                ids.empty() ? 0 : rsum / static_cast<double>(ids.size()), skipped, skip_pct, overruns, drops, frames,
+                Quantile(samples.newest_ms, 0.5), lat_p99, Quantile(samples.oldest_ms, 0.99),
+                ids.empty() ? 0 : p50sum / static_cast<double>(ids.size()),
+                samples.rows ? static_cast<double>(samples.bytes) / static_cast<double>(samples.rows) : 0.0,
+                Quantile(op_ms, 0.5), Quantile(op_ms, 0.99),
+                op ? op->frames_without : 0);
+    for (std::size_t w = 0; w < W; ++w) {
+      const auto& ls = app->rt().worker(w).stats();
+      std::printf("       worker %zu: %3d experiments, %9lld steps, %6lld skipped, busy %.3f s/s (steps x p50), "
+                  "%lld overruns, max tick work %.2f ms, max lag %.2f ms\n",
+                  w, per[w].experiments, per[w].steps, per[w].skipped, per[w].busy, ls.overruns.load() - worker_overruns0[w],
+                  static_cast<double>(ls.max_tick_work_ns.load()) * 1e-6, static_cast<double>(ls.max_lag_ns.load()) * 1e-6);
+    }
+    if (op) {
+      std::printf("       operator: %zu inputs answered, %lld unanswered before the next, at most %lld frames without it\n",
+                  op_ms.size(), op->unanswered, op->frames_without);
+    }
+    if (!refused.empty()) std::printf("       %s\n", refused.c_str());
     std::fflush(stdout);
-    if (n >= 32) {
+    if (n == 256) {
       target_run = true;
-      target_met = target_met || rmin >= 0.99;
+      std::vector<std::string> missed;
+      if (static_cast<int>(ids.size()) < n) missed.push_back("admitted " + std::to_string(ids.size()) + " of 256");
+      if (rmin < 0.999) missed.push_back("sim/wall min " + std::to_string(rmin));
+      if (skip_pct > 0.1) missed.push_back("skipped " + std::to_string(skip_pct) + " %");
+      if (lat_p99 > 10) missed.push_back("latency p99 " + std::to_string(lat_p99) + " ms");
+      if (drops > 0) missed.push_back(std::to_string(drops) + " frames dropped");
+      target_met = missed.empty();
+      for (const auto& m : missed) target_why += (target_why.empty() ? "" : ", ") + m;
     }
     for (auto& c : clients) c->Close();
+    if (op) op->Close();
     clients.clear();
     haptics::server::StopListener(listener);
     app->Shutdown();
@@ -254,6 +393,9 @@ int main(int argc, char** argv) {
     server_thread.join();
     app.reset();
   }
-  if (target_run) std::printf("target (>= 32 experiments at sim/wall >= 0.99): %s\n", target_met ? "met" : "NOT met");
+  if (target_run) {
+    std::printf("%s (N = 256: sim/wall >= 0.999, skipped <= 0.1 %%, newest-row p99 <= 10 ms, no drops)%s%s\n",
+                target_met ? "target met" : "target NOT met", target_met ? "" : ": ", target_why.c_str());
+  }
   return 0;
 }

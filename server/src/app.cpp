@@ -18,6 +18,7 @@ RtOptions LoopOptions(const ServerConfig& c) {
   RtOptions o;
   o.tick_ns = c.realtime.tick_us * 1000LL;
   o.catchup_ticks = c.realtime.catchup_ticks;
+  o.workers = c.realtime.workers;
   o.sched_fifo = c.realtime.sched_fifo;
   o.priority = c.realtime.priority;
   o.lock_memory = c.realtime.lock_memory;

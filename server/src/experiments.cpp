@@ -1,6 +1,7 @@
 #include "experiments.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "haptics/check.h"
@@ -121,31 +122,110 @@ void Experiments::RequireCommandRoomLocked(std::size_t n) {
   if (rt_.CommandRoomFromNonRT() < n) throw HttpError(503, "busy", "the real-time command queue is full; retry");
 }
 
-void Experiments::AdmitLocked(const ExperimentEntry* self, double cost_ns, double sample_time, double speed, bool fast,
-                              const std::string& field) {
+std::size_t ChooseWorker(const std::vector<WorkerLoad>& loads, double need, int current, double cap) {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < loads.size(); ++i) {
+    const WorkerLoad &a = loads[i], &b = loads[best];
+    if (a.need < b.need || (a.need == b.need && a.experiments < b.experiments)) best = i;
+  }
+  if (current < 0 || static_cast<std::size_t>(current) >= loads.size()) return best;
+  const auto here = static_cast<std::size_t>(current);
+  const bool fits = cap <= 0 || loads[here].need + need <= cap;
+  return fits && loads[here].need - loads[best].need <= need ? here : best;
+}
+
+int RebalanceCandidate(const std::vector<double>& needs, double gap) {
+  // Moving x changes the gap to |gap - 2x|: it narrows when 0 < x < gap; best near gap / 2.
+  int best = -1;
+  double best_gap = gap;
+  for (std::size_t i = 0; i < needs.size(); ++i) {
+    const double after = std::abs(gap - 2 * needs[i]);
+    if (needs[i] > 0 && after < best_gap) best = static_cast<int>(i), best_gap = after;
+  }
+  return best;
+}
+
+LiveInput LiveInputOf(const ExperimentEntry& e) {
+  LiveInput in;
+  in.sent = e.live_force_sent.load(std::memory_order_acquire);
+  in.applied = e.slot->live_force_applied.load(std::memory_order_acquire);
+  in.applied_ns = e.slot->live_force_applied_ns.load(std::memory_order_relaxed);
+  return in;
+}
+
+LiveTiming LiveInputTiming(const LiveInput& in, long long shown, bool has_rows, std::int64_t last_row_ns) {
+  if (in.sent <= shown) return LiveTiming::kAsDue;
+  return in.applied >= in.sent && has_rows && last_row_ns >= in.applied_ns ? LiveTiming::kNow : LiveTiming::kHold;
+}
+
+namespace {
+
+// Loop time per wall second an experiment needs while it runs paced [s/s].
+double Need(double cost_ns, double sample_time, double speed, bool fast) {
+  return fast ? 0.0 : speed / sample_time * cost_ns * 1e-9;
+}
+
+double NeedOf(const ExperimentEntry& e) {
+  return e.running.load() ? Need(e.step_cost_ns, e.slot->sample_time, e.speed.load(), e.fast.load()) : 0.0;
+}
+
+}  // namespace
+
+std::vector<WorkerLoad> Experiments::WorkerLoadsLocked(const ExperimentEntry* self) const {
+  std::vector<WorkerLoad> loads(rt_.worker_count());
+  for (const auto& [id, e] : entries_) {
+    const int w = e->slot->worker.load();
+    if (e.get() == self || w < 0 || static_cast<std::size_t>(w) >= loads.size()) continue;
+    loads[static_cast<std::size_t>(w)].need += NeedOf(*e);
+    loads[static_cast<std::size_t>(w)].experiments += 1;
+  }
+  return loads;
+}
+
+int Experiments::PlaceLocked(const ExperimentEntry* self, double cost_ns, double sample_time, double speed, bool fast,
+                             bool admit, const std::string& field) {
   const double cap = config_.realtime.max_load;
-  if (cap <= 0 || fast) return;  // off; fast experiments take only what is left of a tick
+  const double need = Need(cost_ns, sample_time, speed, fast);
+  const std::vector<WorkerLoad> loads = WorkerLoadsLocked(self);
+  const int current = self ? self->slot->worker.load() : -1;
+  const std::size_t w = ChooseWorker(loads, need, current, cap);
+  if (!admit || cap <= 0 || fast) return static_cast<int>(w);  // fast experiments take only what is left of a tick
   const double rate = speed / sample_time;  // steps per wall second
-  const double need = rate * cost_ns * 1e-9;
   const std::string what = "it needs " + Fmt(rate) + " steps/s at " + Fmt(cost_ns * 1e-3) + " µs each = " + Fmt(need) +
-                           " s of real-time loop per second";
+                           " s of a real-time worker per second";
   if (need > cap) {
     throw HttpError(422, "too-costly",
-                    what + "; the loop gives experiments at most " + Fmt(cap) +
+                    what + "; a worker gives experiments at most " + Fmt(cap) +
                         " s/s: lower the speed or the sub-steps, or raise sample_time",
                     field);
   }
-  double others = 0;
-  for (const auto& [id, e] : entries_) {
-    if (e.get() == self || !e->running.load() || e->fast.load()) continue;
-    others += e->speed.load() / e->slot->sample_time * e->step_cost_ns * 1e-9;
-  }
-  if (others + need > cap) {
+  if (loads[w].need + need > cap) {
     throw HttpError(409, "loop-full",
-                    what + ", and the running experiments already need " + Fmt(others) + " of the " + Fmt(cap) +
-                        " s/s the loop gives: pause or delete one, or lower a speed",
+                    what + ", and the running experiments already need " + Fmt(loads[w].need) + " of the " + Fmt(cap) +
+                        " s/s of the least busy of the " + std::to_string(loads.size()) +
+                        " workers: pause or delete one, or lower a speed",
                     field);
   }
+  return static_cast<int>(w);
+}
+
+void Experiments::RebalanceLocked() {
+  const std::vector<WorkerLoad> loads = WorkerLoadsLocked(nullptr);
+  if (loads.size() < 2) return;
+  std::size_t hi = 0, lo = 0;
+  for (std::size_t i = 1; i < loads.size(); ++i) {
+    if (loads[i].need > loads[hi].need) hi = i;
+    if (loads[i].need < loads[lo].need) lo = i;
+  }
+  std::vector<ExperimentEntry*> on_hi;
+  std::vector<double> needs;
+  for (const auto& [id, e] : entries_) {
+    if (e->slot->worker.load() != static_cast<int>(hi)) continue;
+    on_hi.push_back(e.get());
+    needs.push_back(NeedOf(*e));
+  }
+  const int k = RebalanceCandidate(needs, loads[hi].need - loads[lo].need);
+  if (k >= 0) rt_.MoveFromNonRT(on_hi[static_cast<std::size_t>(k)]->slot.get(), static_cast<int>(lo));
 }
 
 json Experiments::Create(const CreateRequest& req) {
@@ -176,7 +256,8 @@ json Experiments::Create(const CreateRequest& req) {
   }
   const double speed = req.run.speed.value_or(1.0);
   const bool fast = req.run.fast.value_or(false);
-  if (req.start) AdmitLocked(nullptr, cost_ns, exp->config().sample_time, speed, fast, req.run.speed ? "speed" : "config");
+  const int worker = PlaceLocked(nullptr, cost_ns, exp->config().sample_time, speed, fast, req.start,
+                                 req.run.speed ? "speed" : "config");
   RequireCommandRoomLocked(3);
   auto e = std::make_shared<ExperimentEntry>();
   RecordingOptions rec{config_.recording.enabled, config_.recording.sample_hz, config_.recording.max_rows};
@@ -189,6 +270,7 @@ json Experiments::Create(const CreateRequest& req) {
   e->recording = std::make_shared<Recording>(rec);
   e->slot = std::make_shared<Slot>(std::move(exp), static_cast<std::size_t>(config_.realtime.ring_records));
   Slot* slot = e->slot.get();
+  slot->worker = worker;
   rt_.PushFromNonRT(Command{.type = Command::Type::kAdd, .slot = slot});
   rt_.PushFromNonRT(Command{.type = Command::Type::kSetSpeed, .slot = slot, .value = e->speed, .fast = e->fast});
   if (req.start) rt_.PushFromNonRT(Command{.type = Command::Type::kStart, .slot = slot});
@@ -216,15 +298,17 @@ json Experiments::Patch(const std::string& id, const PatchRequest& req) {
   }
   const double speed = req.run.speed.value_or(e->speed.load());
   const bool fast = req.run.fast.value_or(e->fast.load());
+  int worker = e->slot->worker.load();
   if (e->running.load()) {
-    AdmitLocked(e.get(), cost_ns, built ? built->sample_time : e->slot->sample_time, speed, fast,
-                req.run.speed ? "speed" : "(body)");
+    worker = PlaceLocked(e.get(), cost_ns, built ? built->sample_time : e->slot->sample_time, speed, fast, true,
+                         req.run.speed ? "speed" : "(body)");
   }
-  RequireCommandRoomLocked(3);
+  RequireCommandRoomLocked(4);
   // 2. Apply.
   // The estimator (the network's shape may change) rebuilds the experiment: t = 0.
   // Material and profile apply at a step boundary and the run goes on.
   Slot* slot = e->slot.get();
+  rt_.MoveFromNonRT(slot, worker);  // (no-op when it stays)
   if (built && next["estimator"] != e->config["estimator"]) {
     Command cmd{.type = Command::Type::kReplaceExperiment, .slot = slot};
     cmd.experiment = new Experiment(std::move(*built));
@@ -256,13 +340,15 @@ json Experiments::Control(const std::string& id, Command::Type type) {
   std::lock_guard lock(mu_);
   DrainReturnedLocked();
   auto e = GetLocked(id);
+  RequireCommandRoomLocked(2);
   if (type == Command::Type::kStart && !e->running.load()) {
-    AdmitLocked(e.get(), e->step_cost_ns, e->slot->sample_time, e->speed.load(), e->fast.load(), "(body)");
+    const int worker = PlaceLocked(e.get(), e->step_cost_ns, e->slot->sample_time, e->speed.load(), e->fast.load(), true,
+                                   "(body)");
+    rt_.MoveFromNonRT(e->slot.get(), worker);
   }
-  RequireCommandRoomLocked(1);
   rt_.PushFromNonRT(Command{.type = type, .slot = e->slot.get()});
   if (type == Command::Type::kStart) e->running = true;
-  if (type == Command::Type::kPause) e->running = false;
+  if (type == Command::Type::kPause && e->running.exchange(false)) RebalanceLocked();
   if (type == Command::Type::kReset) e->recording->Clear();
   return ViewLocked(*e);
 }
@@ -291,6 +377,7 @@ void Experiments::Remove(const std::string& id) {
   }
   e->subs.clear();
   entries_.erase(id);
+  RebalanceLocked();
 }
 
 std::shared_ptr<Recording> Experiments::RecordingOf(const std::string& id) {
@@ -338,8 +425,12 @@ void Experiments::Unsubscribe(const std::string& id, const Subscriber* sub) {
 bool Experiments::SetLiveForce(const std::string& id, double force) {
   std::lock_guard lock(mu_);
   const auto it = entries_.find(id);
-  return it != entries_.end() &&
-         rt_.PushFromNonRT(Command{.type = Command::Type::kSetLiveForce, .slot = it->second->slot.get(), .value = force});
+  if (it == entries_.end() ||
+      !rt_.PushFromNonRT(Command{.type = Command::Type::kSetLiveForce, .slot = it->second->slot.get(), .value = force})) {
+    return false;
+  }
+  it->second->live_force_sent += 1;  // the publisher sends the frame that shows it early (publisher.h)
+  return true;
 }
 
 std::vector<Experiments::Snapshot> Experiments::SnapshotAll() {

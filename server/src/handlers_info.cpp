@@ -72,7 +72,9 @@ void AddInfoRoutes(Router& router, const Services& s) {
                                      {"uptime_s", static_cast<double>(MonotonicNs() - s.start_ns) * 1e-9},
                                      {"experiments", s.experiments.size()},
                                      {"realtime",
-                                      {{"sched_fifo", s.rt.sched_fifo_granted()}, {"memory_locked", s.rt.memory_locked()}}}});
+                                      {{"sched_fifo", s.rt.sched_fifo_granted()},
+                                       {"memory_locked", s.rt.memory_locked()},
+                                       {"workers", WorkersJson(s.rt)}}}});
               }});
   router.Add({"GET", "/api/v1/materials", "Material presets and environment types",
               [](RouteContext&) { return JsonResponse(MaterialsJson()); }});

@@ -2,7 +2,7 @@
 //
 //   haptic-server [--config FILE] [--bind ADDR] [--port N] [--web-root DIR]
 //                 [--token TOKEN] [--recording-dir DIR] [--max-experiments N]
-//                 [--no-realtime]
+//                 [--rt-workers N] [--no-realtime]
 //
 // Without --config, config/server.json is read if it exists. --port 0 picks a free
 // port; the line "listening on http://ADDR:PORT/" on stdout says which. With the token
@@ -29,7 +29,7 @@ namespace {
 int Usage(const char* msg) {
   std::fprintf(stderr,
                "%s\nusage: haptic-server [--config FILE] [--bind ADDR] [--port N] [--web-root DIR] [--token TOKEN]\n"
-               "                     [--recording-dir DIR] [--max-experiments N] [--no-realtime]\n",
+               "                     [--recording-dir DIR] [--max-experiments N] [--rt-workers N] [--no-realtime]\n",
                msg);
   return 2;
 }
@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
       else if (a == "--token") overrides["token"] = value("--token");
       else if (a == "--recording-dir") overrides["recording"]["dir"] = value("--recording-dir");
       else if (a == "--max-experiments") overrides["limits"]["max_experiments"] = std::stoi(value("--max-experiments"));
+      else if (a == "--rt-workers") overrides["realtime"]["workers"] = std::stoi(value("--rt-workers"));
       else if (a == "--no-realtime") {
         overrides["realtime"]["sched_fifo"] = false;
         overrides["realtime"]["lock_memory"] = false;
@@ -101,8 +102,8 @@ int main(int argc, char** argv) {
       ioc.stop();
     });
 
-    spdlog::info("haptic-server: web root {}, realtime sched_fifo={} memory_locked={}", config.web_root,
-                 app.rt().sched_fifo_granted(), app.rt().memory_locked());
+    spdlog::info("haptic-server: web root {}, {} real-time workers, sched_fifo={} memory_locked={}", config.web_root,
+                 app.rt().worker_count(), app.rt().sched_fifo_granted(), app.rt().memory_locked());
     std::printf("listening on http://%s:%u/\n", config.bind.c_str(), port);
     if (app.token_generated()) {
       // As Jupyter does: the generated token in the URL; the dashboard keeps it.

@@ -34,8 +34,9 @@ void Publisher::PublishOnce(std::int64_t now) {
   for (auto it = foxglove_status_ns_.begin(); it != foxglove_status_ns_.end();) {
     it = std::find(ids.begin(), ids.end(), it->first) == ids.end() ? foxglove_status_ns_.erase(it) : std::next(it);
   }
+  foxglove_flush_now_ = false;
   for (auto& [e, subs] : snapshot) Publish(*e, subs, now);
-  foxglove_.Flush(now);
+  foxglove_.Flush(now, foxglove_flush_now_);
 }
 
 void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscriber>>& subs, std::int64_t now) {
@@ -62,8 +63,15 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
   for (const auto& b : batch_) records_.push_back(b.r);
   e.recording->AppendFromPublisher(records_, T);
 
-  // 2. Foxglove clients (foxglove_hub.h): messageData per subscription, status once per status period.
+  // 2. Foxglove clients (foxglove_hub.h): messageData per subscription, status once per status period;
+  //    the batches go out at once when these records show new live input.
   foxglove_.Publish(e.id, records_, T, now);
+  const LiveInput live = LiveInputOf(e);
+  if (LiveInputTiming(live, e.publisher_live_seen, !batch_.empty(), batch_.empty() ? 0 : batch_.back().mono_ns) ==
+      LiveTiming::kNow) {
+    e.publisher_live_seen = live.sent;
+    foxglove_flush_now_ = true;
+  }
   std::int64_t& next_status = foxglove_status_ns_[e.id];
   if (now >= next_status) {
     next_status = now + static_cast<std::int64_t>(1e9 / config_.telemetry.status_hz);
@@ -96,7 +104,12 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
   // 4. Frames and status.
   const double status_period = 1e9 / config_.telemetry.status_hz;
   for (auto& s : subs) {
-    if (now >= s->next_frame_ns && s->frame.rows() > 0) {
+    // Live input: a frame that shows it goes out at once; one that does not yet is held.
+    if (s->live_shown < 0) s->live_shown = live.sent;
+    const LiveTiming timing = LiveInputTiming(live, s->live_shown, s->frame.rows() > 0, s->frame.last_ns());
+    if (timing == LiveTiming::kNow) s->next_frame_ns = now, s->live_shown = live.sent;
+    const bool held = timing == LiveTiming::kHold && s->frame.rows() < s->frame_rows && now - s->next_frame_ns < kLiveHoldNs;
+    if (!held && now >= s->next_frame_ns && s->frame.rows() > 0) {
       const double period = 1e9 / s->frame_hz.load(std::memory_order_relaxed);
       s->next_frame_ns += static_cast<std::int64_t>(period);
       if (s->next_frame_ns < now) s->next_frame_ns = now + static_cast<std::int64_t>(period);

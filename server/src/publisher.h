@@ -5,7 +5,10 @@
 // Nothing is formatted under the recording's lock. Per client, rows are taken on the
 // client's simulated-time grid (sample_hz) and within a wall-clock row budget
 // (rows_per_s); a frame goes out at frame_hz or as soon as it holds frame_rows rows,
-// so no frame grows without bound, whatever the subscription.
+// so no frame grows without bound, whatever the subscription. Live operator input
+// (experiments.h LiveInputTiming): the first frame whose rows show it goes out at once,
+// and a frame due before that is held (at most kLiveHoldNs), so the client's next frame
+// shows the input; Foxglove batches are flushed at once.
 #pragma once
 
 #include <atomic>
@@ -44,6 +47,7 @@ class Publisher {
   std::map<std::string, std::int64_t> foxglove_status_ns_;  //!< publisher-only: next status per experiment
   std::vector<RtRecord> batch_;            //!< publisher-only scratch
   std::vector<TelemetryRecord> records_;   //!< publisher-only scratch
+  bool foxglove_flush_now_ = false;        //!< publisher-only: records showed new live input
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 
 namespace haptics::server {
 namespace {
@@ -69,44 +71,40 @@ void StepTimeHistogram::Clear() {
   max_.store(0);
 }
 
-RtLoop::RtLoop(const RtOptions& options)
+RtWorker::RtWorker(const RtOptions& options, int index)
     : options_(options),
+      index_(index),
       commands_(options.command_queue),
       returned_(options.command_queue + options.max_slots),
       slots_(new Slot*[options.max_slots]()) {}
 
-RtLoop::~RtLoop() { Stop(); }
+RtWorker::~RtWorker() { Stop(); }
 
-void RtLoop::Start() {
+void RtWorker::Start() {
   thread_ = std::thread([this] {
-    // Setup, before the loop: the only place this thread may fail or allocate.
-    // MCL_FUTURE under a small RLIMIT_MEMLOCK would make later allocations fail, so
-    // lock memory only where the limit allows it (root, CAP_IPC_LOCK, raised limit).
-    rlimit lim{};
-    const bool roomy = getrlimit(RLIMIT_MEMLOCK, &lim) == 0 &&
-                       (lim.rlim_cur == RLIM_INFINITY || lim.rlim_cur >= (rlim_t{1} << 30));
-    if (options_.lock_memory && (roomy || geteuid() == 0)) mlock_ok_ = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    // Setup, before the loop: the only place this thread may fail or allocate. No
+    // core affinity: the kernel's real-time balancer moves a worker to a free core when
+    // another real-time thread holds its own (pinning would make it wait).
     if (options_.sched_fifo) {
       sched_param sp{};
       sp.sched_priority = options_.priority;
       fifo_ok_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
     }
-    pthread_setname_np(pthread_self(), "haptics-rt");
+    char name[16];
+    std::snprintf(name, sizeof name, "haptics-rt%d", index_);
+    pthread_setname_np(pthread_self(), name);
     ready_.store(true, std::memory_order_release);
     RunFromRT();
   });
   while (!ready_.load(std::memory_order_acquire)) std::this_thread::yield();
 }
 
-void RtLoop::Stop() {
+void RtWorker::Stop() {
   stop_.store(true);
   if (thread_.joinable()) thread_.join();
 }
 
-bool RtLoop::PushFromNonRT(const Command& c) { return commands_.push(c); }
-bool RtLoop::PopReturnedFromNonRT(Command& c) { return returned_.pop(c); }
-
-void RtLoop::ApplyFromRT(Command& c) noexcept {
+void RtWorker::ApplyFromRT(Command& c) noexcept {
   Slot* s = c.slot;
   using T = Command::Type;
   switch (c.type) {
@@ -115,7 +113,13 @@ void RtLoop::ApplyFromRT(Command& c) noexcept {
       s->rt_last_ns = MonotonicNs();
       s->rt_window_start_ns = s->rt_last_ns;
       break;
+    case T::kAttach:
+      // The pacing state came with the slot: the steps owed since its last accounting
+      // on the old worker are run here.
+      if (slot_count_ < options_.max_slots) slots_[slot_count_++] = s;
+      break;
     case T::kRemove:
+    case T::kDetach:
       for (std::size_t i = 0; i < slot_count_; ++i) {
         if (slots_[i] == s) {
           slots_[i] = slots_[--slot_count_];
@@ -124,6 +128,12 @@ void RtLoop::ApplyFromRT(Command& c) noexcept {
       }
       returned_.push(c);
       break;
+    case T::kInjectStall: {
+      const timespec ts = ToTimespec(static_cast<std::int64_t>(c.value * 1e9));
+      while (clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, nullptr) == EINTR) {
+      }
+      break;
+    }
     case T::kStart:
       if (!s->rt_running) {
         s->rt_running = true;
@@ -151,6 +161,8 @@ void RtLoop::ApplyFromRT(Command& c) noexcept {
       break;
     case T::kSetLiveForce:
       s->exp->SetLiveForce(c.value);
+      s->live_force_applied_ns.store(MonotonicNs(), std::memory_order_relaxed);
+      s->live_force_applied.fetch_add(1, std::memory_order_release);
       break;
     case T::kSetEnvironment:
       // Shared-pointer copies only (atomic counts, no allocation): the holder keeps the
@@ -174,7 +186,7 @@ void RtLoop::ApplyFromRT(Command& c) noexcept {
   }
 }
 
-void RtLoop::StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) noexcept {
+void RtWorker::StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) noexcept {
   SlotStats& st = s.stats;
   const double T = s.exp->config().sample_time;
   const std::int64_t elapsed = now - s.rt_last_ns;
@@ -223,7 +235,7 @@ void RtLoop::StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) 
   }
 }
 
-void RtLoop::RunFromRT() {
+void RtWorker::RunFromRT() {
   const std::int64_t tick = options_.tick_ns;
   std::int64_t deadline = MonotonicNs();
   while (!stop_.load(std::memory_order_relaxed)) {
@@ -271,5 +283,109 @@ void RtLoop::RunFromRT() {
     }
   }
 }
+
+}  // namespace haptics::server
+
+namespace haptics::server {
+
+RtLoop::RtLoop(const RtOptions& options) : options_(options) {
+  const int cores = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  const int n = options_.workers > 0 ? options_.workers : cores;
+  options_.workers = n;
+  for (int i = 0; i < n; ++i) workers_.push_back(std::make_unique<RtWorker>(options_, i));
+}
+
+RtLoop::~RtLoop() { Stop(); }
+
+void RtLoop::Start() {
+  // Once for the process, before any worker runs (mlockall holds the address space's
+  // lock while it faults everything in: a worker already running would stall behind it).
+  // MCL_FUTURE under a small RLIMIT_MEMLOCK would make later allocations fail, so lock
+  // memory only where the limit allows it (root, CAP_IPC_LOCK, raised limit).
+  rlimit lim{};
+  const bool roomy = getrlimit(RLIMIT_MEMLOCK, &lim) == 0 &&
+                     (lim.rlim_cur == RLIM_INFINITY || lim.rlim_cur >= (rlim_t{1} << 30));
+  if (options_.lock_memory && !mlock_ok_ && (roomy || geteuid() == 0)) mlock_ok_ = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  for (auto& w : workers_) w->Start();
+}
+
+void RtLoop::Stop() {
+  for (auto& w : workers_) w->Stop();
+}
+
+bool RtLoop::PushFromNonRT(const Command& c) {
+  const auto it = moves_.find(c.slot);
+  if (it != moves_.end()) {
+    it->second.waiting.push_back(c);
+    return true;
+  }
+  const int w = c.slot->worker.load(std::memory_order_relaxed);
+  return w >= 0 && w < static_cast<int>(workers_.size()) && workers_[static_cast<std::size_t>(w)]->PushFromNonRT(c);
+}
+
+void RtLoop::MoveFromNonRT(Slot* slot, int to) {
+  to = std::clamp(to, 0, static_cast<int>(workers_.size()) - 1);
+  const auto it = moves_.find(slot);
+  if (it != moves_.end()) {  // already on its way: follow the latest choice, unless it is arriving
+    if (it->second.phase != Move::Phase::kAttached) {
+      it->second.to = to;
+      slot->worker.store(to, std::memory_order_relaxed);
+    }
+    return;
+  }
+  const int from = slot->worker.load(std::memory_order_relaxed);
+  if (from == to) return;
+  if (!workers_[static_cast<std::size_t>(from)]->PushFromNonRT(Command{.type = Command::Type::kDetach, .slot = slot})) {
+    return;  // the old worker's queue is full: it stays where it is
+  }
+  Move m;
+  m.to = to;
+  moves_[slot] = std::move(m);
+  slot->worker.store(to, std::memory_order_relaxed);
+}
+
+// After the old worker has let go: attach on the new one, then what waited, in order
+// (as far as the new worker's queue takes them; the rest on the next call).
+void RtLoop::FlushMoveFromNonRT(Slot* slot, Move& m) {
+  RtWorker& to = *workers_[static_cast<std::size_t>(m.to)];
+  if (m.phase == Move::Phase::kDetached) {
+    if (!to.PushFromNonRT(Command{.type = Command::Type::kAttach, .slot = slot})) return;
+    m.phase = Move::Phase::kAttached;
+  }
+  std::size_t sent = 0;
+  while (sent < m.waiting.size() && to.PushFromNonRT(m.waiting[sent])) ++sent;
+  m.waiting.erase(m.waiting.begin(), m.waiting.begin() + static_cast<std::ptrdiff_t>(sent));
+}
+
+std::size_t RtLoop::CommandRoomFromNonRT() const {
+  std::size_t room = SIZE_MAX;
+  for (const auto& w : workers_) room = std::min(room, w->CommandRoomFromNonRT());
+  return room;
+}
+
+bool RtLoop::PopReturnedFromNonRT(Command& c) {
+  const auto done = [](const Move& m) { return m.phase == Move::Phase::kAttached && m.waiting.empty(); };
+  for (auto it = moves_.begin(); it != moves_.end();) {  // moves the new worker's full queue held up
+    if (it->second.phase != Move::Phase::kDetaching) FlushMoveFromNonRT(it->first, it->second);
+    it = done(it->second) ? moves_.erase(it) : std::next(it);
+  }
+  for (auto& w : workers_) {
+    while (w->PopReturnedFromNonRT(c)) {
+      if (c.type != Command::Type::kDetach) return true;
+      const auto it = moves_.find(c.slot);
+      if (it == moves_.end()) continue;
+      it->second.phase = Move::Phase::kDetached;
+      FlushMoveFromNonRT(c.slot, it->second);
+      if (done(it->second)) moves_.erase(it);
+    }
+  }
+  return false;
+}
+
+bool RtLoop::sched_fifo_granted() const {
+  return std::all_of(workers_.begin(), workers_.end(), [](const auto& w) { return w->sched_fifo_granted(); });
+}
+
+bool RtLoop::memory_locked() const { return mlock_ok_; }
 
 }  // namespace haptics::server

@@ -1,29 +1,38 @@
-// The real-time thread: one thread steps every running experiment.
+// The real-time workers: each one thread that steps the experiments placed on it.
 //
-// Pacing: ticks at absolute deadlines on CLOCK_MONOTONIC (clock_nanosleep with
-// TIMER_ABSTIME), next = previous + tick. At each tick every running experiment is
-// owed  wall_elapsed · speed / T  steps; it runs them, up to a catch-up bound of
-// `catchup_ticks` ticks' worth. Anything beyond the bound is skipped (simulated time
+// Workers: `RtOptions::workers` threads (default: one per core), each with its own
+// command queue, return queue, slot array and statistics. An experiment (a Slot) lives
+// on one worker at a time; the control side chooses which (placement, experiments.h)
+// and may move it (MoveFromNonRT): the old worker detaches it at a step boundary and
+// hands it back, then the new one attaches it, with its pacing state, so the steps owed
+// meanwhile are caught up and nothing is skipped. No worker waits for another: a
+// command or a move touches only the queues of the workers concerned.
+//
+// Pacing, per worker: ticks at absolute deadlines on CLOCK_MONOTONIC (clock_nanosleep
+// with TIMER_ABSTIME), next = previous + tick. At each tick every running experiment
+// is owed  wall_elapsed · speed / T  steps; it runs them, up to a catch-up bound of
+// `catchup_ticks` ticks' worth (default 20 ms, so a host stall of 10 ms plus a late
+// tick is caught up in full). Anything beyond the bound is skipped (simulated time
 // falls behind the wall clock) and counted as an overrun: the statistics say so,
-// the loop never silently stretches time. If the whole loop is late by more than the
-// bound, the deadline skips ahead to now and a loop overrun is counted.
+// the loop never silently stretches time. If a worker is late by more than the
+// bound, its deadline skips ahead to now and a loop overrun is counted.
 //
-// Time budget: all stepping in a tick ends by tick_budget · tick. Each paced
-// experiment gets a fair share of what is left (the budget left over the experiments
-// left, in an order that rotates every tick), so an experiment that costs more than
-// its share falls behind alone (its steps stay owed, then are skipped and counted)
-// and never slows the others. Admission control (experiments.h) keeps the sum of
-// what experiments need below the budget in the first place.
+// Time budget, per worker: all stepping in a tick ends by tick_budget · tick. Each
+// paced experiment gets a fair share of what is left (the budget left over the
+// experiments left, in an order that rotates every tick), so an experiment that costs
+// more than its share falls behind alone (its steps stay owed, then are skipped and
+// counted) and never slows the others. Admission control (experiments.h) keeps the sum
+// of what the experiments of each worker need below the budget in the first place.
 //
-// Threads (ros2_control naming): methods ending in FromRT are called only by the
-// real-time thread; methods ending in FromNonRT only by control threads, serialized
-// by the caller (one logical producer). The real-time thread never allocates,
-// locks, logs, parses JSON or blocks (except clock_nanosleep between ticks).
+// Threads (ros2_control naming): methods ending in FromRT are called only by a worker
+// thread; methods ending in FromNonRT only by control threads, serialized by the
+// caller (one logical producer). A worker never allocates, locks, logs, parses JSON or
+// blocks (except clock_nanosleep between ticks).
 //
 // Ownership: control threads build every object (Slot, Experiment, environment,
-// operator) and hand raw pointers over through the command queue; the real-time
-// thread hands replaced objects back through the return queue, and control threads
-// destroy them. So no destructor ever runs on the real-time thread.
+// operator) and hand raw pointers over through a command queue; the worker hands
+// replaced objects back through its return queue, and control threads destroy them.
+// So no destructor ever runs on a worker thread.
 #pragma once
 
 #include <array>
@@ -32,6 +41,8 @@
 #include <cstdint>
 #include <memory>
 #include <thread>
+#include <unordered_map>
+#include <vector>
 
 #include "haptics/experiment.h"
 
@@ -92,6 +103,11 @@ struct Slot {
   std::atomic<double> sim_time{0};      //!< mirror of exp->time() for readers [s]
   std::atomic<bool> fault{false};       //!< mirror of exp->faulted(): the loop diverged, stepping stopped
   std::atomic<long long> reset_count{0};
+  std::atomic<int> worker{-1};          //!< the worker it is placed on (set by control)
+  //! Live operator input: how many kSetLiveForce commands the worker has applied, and
+  //! CLOCK_MONOTONIC when it applied the last one (records stepped later show it) [ns].
+  std::atomic<long long> live_force_applied{0};
+  std::atomic<std::int64_t> live_force_applied_ns{0};
 
   // RT-only state.
   bool rt_running = false;
@@ -108,7 +124,10 @@ struct Slot {
 struct Command {
   enum class Type : std::uint8_t {
     kAdd, kRemove, kStart, kPause, kReset, kSetSpeed, kSetLiveForce,
-    kSetEnvironment, kSwapOperator, kReplaceExperiment
+    kSetEnvironment, kSwapOperator, kReplaceExperiment,
+    kDetach,       //!< a move, first half: the worker lets go of the slot and hands it back
+    kAttach,       //!< a move, second half: the new worker takes the slot with its pacing state
+    kInjectStall,  //!< fault injection (tests, benches): the worker sleeps `value` seconds, as a host stall
   };
   //! Holders for replaced objects: filled by control, returned by RT, destroyed by control.
   struct EnvironmentSwap { EnvironmentPtr next, previous; };
@@ -116,7 +135,7 @@ struct Command {
 
   Type type = Type::kStart;
   Slot* slot = nullptr;
-  double value = 0;                  //!< speed [×] or live force [N]
+  double value = 0;                  //!< speed [×], live force [N] or stall [s]
   bool fast = false;                 //!< kSetSpeed: as fast as possible
   EnvironmentSwap* environment = nullptr;
   OperatorSwap* op = nullptr;
@@ -125,17 +144,18 @@ struct Command {
 
 struct RtOptions {
   std::int64_t tick_ns = 1'000'000;  //!< loop period [ns]
-  int catchup_ticks = 10;            //!< owed steps beyond this many ticks are skipped
+  int catchup_ticks = 20;            //!< owed steps beyond this many ticks are skipped
   double tick_budget = 0.8;          //!< share of a tick all stepping may use [-]; the rest is slack
   double fast_budget = 0.5;          //!< share of a tick fast experiments may use [-]
   bool sched_fifo = true;
   int priority = 80;
   bool lock_memory = true;
   std::size_t command_queue = 4096;
-  std::size_t max_slots = 64;
+  std::size_t max_slots = 64;        //!< per worker (any worker may hold every experiment)
+  int workers = 0;                   //!< worker threads; 0 = one per core
 };
 
-//! Loop-level statistics.
+//! Worker-level statistics.
 struct LoopStats {
   std::atomic<long long> ticks{0};
   std::atomic<long long> overruns{0};      //!< ticks whose deadline was missed beyond the bound
@@ -145,34 +165,34 @@ struct LoopStats {
   std::atomic<int> slots{0};
 };
 
-class RtLoop {
+//! One worker thread: the loop of ticks over the slots placed on it.
+class RtWorker {
  public:
-  explicit RtLoop(const RtOptions& options);
-  ~RtLoop();
+  RtWorker(const RtOptions& options, int index);
+  ~RtWorker();
+  RtWorker(const RtWorker&) = delete;
+  RtWorker& operator=(const RtWorker&) = delete;
 
-  //! Starts the thread; returns once it has tried SCHED_FIFO and mlockall.
+  //! Starts the thread; returns once it has tried SCHED_FIFO.
   void Start();
   //! Stops and joins the thread (idempotent).
   void Stop();
 
-  //! Queues a command; false if the queue is full (nothing was sent).
-  bool PushFromNonRT(const Command& c);
-  //! Free places in the command queue (call from the producer side).
+  bool PushFromNonRT(const Command& c) { return commands_.push(c); }
   std::size_t CommandRoomFromNonRT() const { return commands_.write_available(); }
-  //! Takes one returned command (with the objects to destroy); false if none.
-  bool PopReturnedFromNonRT(Command& c);
+  bool PopReturnedFromNonRT(Command& c) { return returned_.pop(c); }
 
+  int index() const { return index_; }
   const LoopStats& stats() const { return stats_; }
   bool sched_fifo_granted() const { return fifo_ok_; }
-  bool memory_locked() const { return mlock_ok_; }
-  const RtOptions& options() const { return options_; }
 
  private:
   void RunFromRT();
   void ApplyFromRT(Command& c) noexcept;
   void StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end) noexcept;
 
-  RtOptions options_;
+  const RtOptions& options_;
+  const int index_;
   boost::lockfree::spsc_queue<Command> commands_;
   boost::lockfree::spsc_queue<Command> returned_;
   std::unique_ptr<Slot*[]> slots_;  //!< RT-only array of active slots
@@ -181,8 +201,54 @@ class RtLoop {
   LoopStats stats_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> ready_{false};
-  bool fifo_ok_ = false, mlock_ok_ = false;
+  bool fifo_ok_ = false;
   std::thread thread_;
+};
+
+//! The workers, and the routing of commands to the worker that holds each slot.
+class RtLoop {
+ public:
+  explicit RtLoop(const RtOptions& options);
+  ~RtLoop();
+
+  //! Tries mlockall, then starts every worker; returns once each has tried SCHED_FIFO.
+  void Start();
+  //! Stops and joins every worker (idempotent).
+  void Stop();
+
+  //! Queues a command for the worker of c.slot (kAdd: the worker in c.slot->worker);
+  //! while the slot is moving, it waits control-side and follows the slot. False if
+  //! that worker's queue is full (nothing was sent).
+  bool PushFromNonRT(const Command& c);
+  //! Moves a slot to worker `to` (no-op if it is there); its commands keep their order.
+  void MoveFromNonRT(Slot* slot, int to);
+  //! Free places in the fullest command queue (call from the producer side).
+  std::size_t CommandRoomFromNonRT() const;
+  //! Takes one returned command (with the objects to destroy); false if none. Also
+  //! completes moves whose first half has come back.
+  bool PopReturnedFromNonRT(Command& c);
+
+  std::size_t worker_count() const { return workers_.size(); }
+  const RtWorker& worker(std::size_t i) const { return *workers_[i]; }
+  //! True if every worker runs under SCHED_FIFO; if mlockall succeeded.
+  bool sched_fifo_granted() const;
+  bool memory_locked() const;
+  const RtOptions& options() const { return options_; }
+
+ private:
+  //! A slot between two workers: commands for it wait here, in order.
+  struct Move {
+    enum class Phase : std::uint8_t { kDetaching, kDetached, kAttached };
+    int to = 0;
+    Phase phase = Phase::kDetaching;  //!< kDetach sent; came back; kAttach sent
+    std::vector<Command> waiting;     //!< commands for the slot meanwhile, in order
+  };
+  void FlushMoveFromNonRT(Slot* slot, Move& m);
+
+  RtOptions options_;
+  std::vector<std::unique_ptr<RtWorker>> workers_;
+  std::unordered_map<Slot*, Move> moves_;  //!< control-side
+  bool mlock_ok_ = false;
 };
 
 }  // namespace haptics::server

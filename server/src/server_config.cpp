@@ -63,6 +63,7 @@ ServerConfig LoadServerConfig(const json& j) {
   {
     ObjectReader rt(r.Object("realtime"), "realtime");
     RealtimeSettings& R = c.realtime;
+    rt.Integer("workers", R.workers, 0, 64);
     rt.Integer("tick_us", R.tick_us, 100, 100000);
     rt.Integer("catchup_ticks", R.catchup_ticks, 1, 10000);
     rt.Bool("sched_fifo", R.sched_fifo);

@@ -30,15 +30,16 @@ struct Limits {
 
 struct RealtimeSettings {
   int tick_us = 1000;          //!< loop period [µs]
-  int catchup_ticks = 10;      //!< catch-up bound [ticks]
+  int workers = 0;             //!< real-time worker threads; 0 = one per core
+  int catchup_ticks = 20;      //!< catch-up bound [ticks]: a host stall this long is caught up in full
   bool sched_fifo = true;
   int priority = 80;
   bool lock_memory = true;
   int ring_records = 8192;     //!< telemetry ring per experiment [records]
   int command_queue = 4096;    //!< command queue [commands]
-  double tick_budget = 0.8;    //!< share of each tick that stepping may use [-]
-  //! Admission control: the loop time per wall second that paced experiments may need
-  //! together, measured per step at creation [-]; 0 turns admission control off.
+  double tick_budget = 0.8;    //!< share of each tick that stepping may use, per worker [-]
+  //! Admission control: the loop time per wall second that the paced experiments of one
+  //! worker may need together, measured per step at creation [-]; 0 turns it off.
   double max_load = 0.5;
 };
 

@@ -28,6 +28,7 @@ json StatusJson(const ExperimentEntry& e) {
           {"t", s.sim_time.load()},
           {"speed", speed},
           {"fast", e.fast.load()},
+          {"worker", s.worker.load()},
           {"stats",
            {{"steps", st.steps.load()},
             {"overruns", st.overruns.load()},
@@ -60,23 +61,45 @@ json ExperimentView(const ExperimentEntry& e) {
   return v;
 }
 
+json WorkersJson(const RtLoop& rt) {
+  json list = json::array();
+  for (std::size_t i = 0; i < rt.worker_count(); ++i) {
+    const RtWorker& w = rt.worker(i);
+    const LoopStats& ls = w.stats();
+    list.push_back({{"worker", i},
+                    {"experiments", ls.slots.load()},
+                    {"ticks", ls.ticks.load()},
+                    {"overruns", ls.overruns.load()},
+                    {"max_lag_s", static_cast<double>(ls.max_lag_ns.load()) * 1e-9},
+                    {"last_tick_work_s", static_cast<double>(ls.last_tick_work_ns.load()) * 1e-9},
+                    {"max_tick_work_s", static_cast<double>(ls.max_tick_work_ns.load()) * 1e-9},
+                    {"sched_fifo", w.sched_fifo_granted()}});
+  }
+  return list;
+}
+
 std::string MetricsText(const RtLoop& rt, const std::vector<Experiments::Snapshot>& experiments,
                         const ServerCounters& counters) {
   std::ostringstream m;
   const auto metric = [&m](const char* name, const char* type, const char* help) {
     m << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n';
   };
-  const LoopStats& ls = rt.stats();
-  metric("haptics_loop_ticks_total", "counter", "Real-time loop ticks.");
-  m << "haptics_loop_ticks_total " << ls.ticks.load() << '\n';
-  metric("haptics_loop_overruns_total", "counter", "Ticks whose deadline was missed beyond the catch-up bound.");
-  m << "haptics_loop_overruns_total " << ls.overruns.load() << '\n';
-  metric("haptics_loop_max_lag_seconds", "gauge", "Worst wake-up lateness of the real-time loop.");
-  m << "haptics_loop_max_lag_seconds " << static_cast<double>(ls.max_lag_ns.load()) * 1e-9 << '\n';
-  metric("haptics_loop_tick_work_seconds_max", "gauge", "Longest tick of work.");
-  m << "haptics_loop_tick_work_seconds_max " << static_cast<double>(ls.max_tick_work_ns.load()) * 1e-9 << '\n';
-  metric("haptics_loop_sched_fifo", "gauge", "1 if the real-time thread runs under SCHED_FIFO.");
-  m << "haptics_loop_sched_fifo " << (rt.sched_fifo_granted() ? 1 : 0) << '\n';
+  const auto per_worker = [&](const char* name, const char* type, const char* help, auto get) {
+    metric(name, type, help);
+    for (std::size_t i = 0; i < rt.worker_count(); ++i) m << name << "{worker=\"" << i << "\"} " << get(rt.worker(i)) << '\n';
+  };
+  per_worker("haptics_loop_ticks_total", "counter", "Real-time worker ticks.",
+             [](const RtWorker& w) { return w.stats().ticks.load(); });
+  per_worker("haptics_loop_overruns_total", "counter", "Ticks whose deadline was missed beyond the catch-up bound.",
+             [](const RtWorker& w) { return w.stats().overruns.load(); });
+  per_worker("haptics_loop_max_lag_seconds", "gauge", "Worst wake-up lateness of the worker.",
+             [](const RtWorker& w) { return static_cast<double>(w.stats().max_lag_ns.load()) * 1e-9; });
+  per_worker("haptics_loop_tick_work_seconds_max", "gauge", "Longest tick of work.",
+             [](const RtWorker& w) { return static_cast<double>(w.stats().max_tick_work_ns.load()) * 1e-9; });
+  per_worker("haptics_loop_experiments", "gauge", "Experiments placed on the worker.",
+             [](const RtWorker& w) { return w.stats().slots.load(); });
+  per_worker("haptics_loop_sched_fifo", "gauge", "1 if the worker runs under SCHED_FIFO.",
+             [](const RtWorker& w) { return w.sched_fifo_granted() ? 1 : 0; });
   metric("haptics_loop_memory_locked", "gauge", "1 if mlockall succeeded.");
   m << "haptics_loop_memory_locked " << (rt.memory_locked() ? 1 : 0) << '\n';
 

@@ -30,6 +30,8 @@ nlohmann::json StatusJson(const ExperimentEntry& e);
 //! The status plus id, config, clients, drops, recording, model and links. The caller
 //! holds the registry lock (config, subs and model are guarded by it).
 nlohmann::json ExperimentView(const ExperimentEntry& e);
+//! The real-time workers: per worker its statistics and the experiments placed on it.
+nlohmann::json WorkersJson(const RtLoop& rt);
 //! /metrics.
 std::string MetricsText(const RtLoop& rt, const std::vector<Experiments::Snapshot>& experiments,
                         const ServerCounters& counters);

@@ -41,6 +41,7 @@ struct Subscriber {
   double row_budget = 0;  //!< rows it may still take this second
   std::int64_t next_frame_ns = 0, next_status_ns = 0, budget_ns = 0;
   long long seq = 0;
+  long long live_shown = -1;  //!< live inputs its frames showed (-1: none seen yet; experiments.h LiveInputTiming)
 
   //! Publisher: hands a frame over unless too much is in transit (then counts the drop).
   void Post(std::shared_ptr<const std::string> frame, bool telemetry, int rows_in_frame) {

@@ -85,6 +85,7 @@ class TelemetryFrameBuilder {
   //! Adds one row; `mono_ns` is its step's CLOCK_MONOTONIC time.
   void Add(const TelemetryRecord& r, std::int64_t mono_ns);
   int rows() const { return rows_; }
+  std::int64_t last_ns() const { return last_ns_; }  //!< CLOCK_MONOTONIC of the newest row's step [ns]
   //! The frame of the rows added since the last Take (then empties the builder).
   std::string Take(std::string_view experiment, long long seq);
 

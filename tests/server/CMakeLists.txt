@@ -1,7 +1,7 @@
 # server tests: pure route/path/config tests without sockets (GoogleTest), and
 # API tests that start the real haptic-server on an ephemeral loopback port (python3
 # standard library only; each test is bounded in time and stops the server itself).
-add_executable(server_tests server_unit_test.cpp telemetry_frame_test.cpp)
+add_executable(server_tests server_unit_test.cpp telemetry_frame_test.cpp rt_workers_test.cpp)
 target_link_libraries(server_tests PRIVATE haptics_server_lib GTest::gtest GTest::gtest_main)
 target_compile_options(server_tests PRIVATE ${HAPTICS_WARNINGS})
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)

@@ -1,0 +1,331 @@
+// The real-time workers, placement and the live-input path, without sockets: counts,
+// order and bit-identity only (timings belong to the load benchmark).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstring>
+#include <mutex>
+#include <numeric>
+#include <thread>
+
+#include "experiments.h"
+#include "foxglove_hub.h"
+#include "haptics/config.h"
+#include "publisher.h"
+#include "rt_loop.h"
+
+namespace haptics::server {
+namespace {
+
+using nlohmann::json;
+
+void SleepMs(int ms) { std::this_thread::sleep_for(std::chrono::milliseconds(ms)); }
+
+RtOptions Options(int workers) {
+  RtOptions o;
+  o.workers = workers;
+  o.lock_memory = false;
+  o.sched_fifo = true;  // granted to root or with an rtprio limit; the loop carries on without
+  return o;
+}
+
+std::unique_ptr<Slot> MakeSlot(const json& config, std::size_t ring = 64) {
+  return std::make_unique<Slot>(std::make_unique<Experiment>(LoadExperimentConfig(config)), ring);
+}
+
+void Add(RtLoop& rt, Slot& s, int worker) {
+  s.worker = worker;
+  ASSERT_TRUE(rt.PushFromNonRT(Command{.type = Command::Type::kAdd, .slot = &s}));
+  ASSERT_TRUE(rt.PushFromNonRT(Command{.type = Command::Type::kStart, .slot = &s}));
+}
+
+// Runs the control side's duty (completing moves, taking back what the loop returns).
+void Drain(RtLoop& rt) {
+  Command c;
+  while (rt.PopReturnedFromNonRT(c)) {
+  }
+}
+
+// ---- Placement: synthetic costs, no threads.
+
+TEST(Placement, LeastLoadedWorkerBalancesSyntheticCosts) {
+  // Costs of 40 experiments [s/s], uneven on purpose (a few expensive ones late).
+  std::vector<double> costs;
+  for (int i = 0; i < 40; ++i) costs.push_back(0.002 + 0.001 * ((i * 7) % 11) + (i % 13 == 12 ? 0.03 : 0.0));
+  for (const std::size_t workers : {1u, 2u, 3u, 8u}) {
+    std::vector<WorkerLoad> loads(workers);
+    for (const double c : costs) {
+      const std::size_t w = ChooseWorker(loads, c, -1, 0);
+      for (const auto& l : loads) ASSERT_LE(loads[w].need, l.need);  // the least loaded
+      loads[w].need += c;
+      loads[w].experiments += 1;
+    }
+    double lo = 1e9, hi = 0, total = 0;
+    for (const auto& l : loads) lo = std::min(lo, l.need), hi = std::max(hi, l.need), total += l.need;
+    const double biggest = *std::max_element(costs.begin(), costs.end());
+    EXPECT_LE(hi - lo, biggest + 1e-12) << workers << " workers";  // greedy list scheduling bound
+    EXPECT_NEAR(total, std::accumulate(costs.begin(), costs.end(), 0.0), 1e-12);
+  }
+  // Ties go to the worker with fewer experiments (paused ones count), then the lower index.
+  EXPECT_EQ(ChooseWorker({{0.1, 3}, {0.1, 1}, {0.1, 1}}, 0.01, -1, 0), 1u);
+}
+
+TEST(Placement, APlacedExperimentMovesOnlyWhenItPays) {
+  // Stays: the gap to the least-loaded worker is within its own need.
+  EXPECT_EQ(ChooseWorker({{0.20, 5}, {0.15, 5}}, 0.10, 0, 0.5), 0u);
+  // Moves: the gap exceeds its need.
+  EXPECT_EQ(ChooseWorker({{0.30, 5}, {0.15, 5}}, 0.10, 0, 0.5), 1u);
+  // Moves: it no longer fits beside the others where it is.
+  EXPECT_EQ(ChooseWorker({{0.45, 5}, {0.40, 5}}, 0.10, 0, 0.5), 1u);
+  // A move never ping-pongs: placed again from the new worker, it stays.
+  EXPECT_EQ(ChooseWorker({{0.30, 5}, {0.15, 5}}, 0.10, 1, 0.5), 1u);
+  // Rebalancing after a delete: the one nearest half the gap; none if none narrows it.
+  EXPECT_EQ(RebalanceCandidate({0.05, 0.09, 0.2}, 0.2), 1);
+  EXPECT_EQ(RebalanceCandidate({0.3, 0.4}, 0.2), -1);
+  EXPECT_EQ(RebalanceCandidate({}, 0.2), -1);
+}
+
+TEST(Placement, RegistryPlacesByMeasuredCost) {
+  ServerConfig config;
+  config.realtime.max_load = 0.5;
+  RtLoop rt(Options(2));
+  Experiments reg(config, rt);
+  // Three cheap ones and one about ten times their cost (sub-steps): the expensive one
+  // must end up alone beside the cheap ones, whatever the order of creation.
+  json heavy = DefaultConfigJson();
+  heavy["plant"]["substeps"] = heavy["plant"].value("substeps", 1) * 10;
+  reg.Create(CreateRequest{.id = "a"});
+  reg.Create(CreateRequest{.id = "heavy", .config = heavy});
+  reg.Create(CreateRequest{.id = "b"});
+  reg.Create(CreateRequest{.id = "c"});
+  const auto worker = [&](const std::string& id) { return reg.View(id)["worker"].get<int>(); };
+  EXPECT_NE(worker("heavy"), worker("b"));
+  EXPECT_NE(worker("heavy"), worker("c"));
+}
+
+// ---- The loop: adding and moving never stall the others; a stall of 8 ms is caught up.
+
+TEST(RtWorkers, AddingAndMovingExperimentsNeverStallTheOthers) {
+  ServerConfig config;
+  config.realtime.ring_records = 64;
+  config.limits.max_experiments = 64;
+  RtLoop rt(Options(2));
+  Experiments reg(config, rt);
+  rt.Start();
+  std::vector<std::string> first;
+  for (int i = 0; i < 4; ++i) first.push_back(reg.Create(CreateRequest{.id = "run-" + std::to_string(i)})["id"]);
+  for (int i = 0; i < 30; ++i) SleepMs(10), reg.DrainReturned();
+  const auto skipped = [&](const std::string& id) { return reg.View(id)["stats"]["skipped_steps"].get<long long>(); };
+  const auto steps = [&](const std::string& id) { return reg.View(id)["stats"]["steps"].get<long long>(); };
+  std::vector<long long> skipped0, steps0;
+  for (const auto& id : first) skipped0.push_back(skipped(id)), steps0.push_back(steps(id));
+  // 40 more (each built and probed off the loop), pauses and starts that re-place
+  // them, deletes that rebalance, while the first four run.
+  for (int i = 0; i < 40; ++i) {
+    const std::string id = "new-" + std::to_string(i);
+    reg.Create(CreateRequest{.id = id});
+    if (i % 3 == 0) reg.Control(id, Command::Type::kPause);
+    if (i % 5 == 0) reg.Remove(id);
+    reg.DrainReturned();
+  }
+  int moved = 0;
+  for (int round = 0; round < 20; ++round) {  // explicit moves of the first four, back and forth
+    for (const auto& id : first) {
+      const auto e = reg.SnapshotAll();
+      for (const auto& s : e) {
+        if (s.entry->id != id) continue;
+        rt.MoveFromNonRT(s.entry->slot.get(), 1 - s.entry->slot->worker.load());
+        ++moved;
+      }
+    }
+    for (int k = 0; k < 3; ++k) SleepMs(5), reg.DrainReturned();
+  }
+  for (int i = 0; i < 30; ++i) SleepMs(10), reg.DrainReturned();
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(skipped(first[i]), skipped0[i]) << first[i];
+    EXPECT_GT(steps(first[i]), steps0[i]) << first[i];
+  }
+  EXPECT_EQ(moved, 80);
+  long long loop_overruns = 0;
+  for (std::size_t w = 0; w < rt.worker_count(); ++w) loop_overruns += rt.worker(w).stats().overruns.load();
+  EXPECT_EQ(loop_overruns, 0);
+  rt.Stop();
+  reg.DrainReturned();
+}
+
+TEST(RtWorkers, AStallOf8MsIsCaughtUpWithoutSkippingALongerOneIsCounted) {
+  RtLoop rt(Options(1));
+  std::vector<std::unique_ptr<Slot>> slots;
+  for (int i = 0; i < 3; ++i) slots.push_back(MakeSlot(DefaultConfigJson()));
+  rt.Start();
+  for (auto& s : slots) Add(rt, *s, 0);
+  SleepMs(200);
+  for (auto& s : slots) ASSERT_EQ(s->stats.skipped_steps.load(), 0);
+  const long long steps0 = slots[0]->stats.steps.load();
+  for (int k = 0; k < 3; ++k) {  // three host stalls of 8 ms
+    ASSERT_TRUE(rt.PushFromNonRT(Command{.type = Command::Type::kInjectStall, .slot = slots[0].get(), .value = 0.008}));
+    SleepMs(100);
+  }
+  for (auto& s : slots) {
+    EXPECT_EQ(s->stats.skipped_steps.load(), 0);
+    EXPECT_EQ(s->stats.overruns.load(), 0);
+  }
+  EXPECT_GT(slots[0]->stats.steps.load(), steps0);
+  // 60 ms is beyond the catch-up bound (20 ticks): the excess is skipped and counted.
+  ASSERT_TRUE(rt.PushFromNonRT(Command{.type = Command::Type::kInjectStall, .slot = slots[0].get(), .value = 0.060}));
+  SleepMs(150);
+  for (auto& s : slots) {
+    EXPECT_GT(s->stats.skipped_steps.load(), 0);
+    EXPECT_GT(s->stats.overruns.load(), 0);
+  }
+  EXPECT_GT(rt.worker(0).stats().overruns.load(), 0);
+  rt.Stop();
+}
+
+// ---- Determinism: the same records whichever worker steps an experiment, moved or not.
+
+std::vector<TelemetryValues> RunRecords(int workers, bool move, const std::vector<json>& configs, long long n) {
+  RtLoop rt(Options(workers));
+  std::vector<std::unique_ptr<Slot>> slots;
+  for (const auto& c : configs) slots.push_back(MakeSlot(c, 1 << 15));
+  rt.Start();
+  for (std::size_t i = 0; i < slots.size(); ++i) Add(rt, *slots[i], static_cast<int>(i) % workers);
+  const auto done = [&] {
+    return std::all_of(slots.begin(), slots.end(), [&](const auto& s) { return s->stats.steps.load() >= n; });
+  };
+  for (int k = 0; k < 2000 && !done(); ++k) {
+    SleepMs(2);
+    if (move && k % 5 == 0) {
+      for (auto& s : slots) rt.MoveFromNonRT(s.get(), (s->worker.load() + 1) % workers);
+    }
+    Drain(rt);
+  }
+  for (auto& s : slots) rt.PushFromNonRT(Command{.type = Command::Type::kPause, .slot = s.get()});
+  SleepMs(20);
+  Drain(rt);
+  rt.Stop();
+  std::vector<TelemetryValues> out;
+  for (auto& s : slots) {
+    RtRecord r;
+    long long k = 0;
+    while (s->ring.pop(r) && k++ < n) out.push_back(ToValues(r.r));
+    EXPECT_EQ(s->stats.ring_drops.load(), 0);
+    EXPECT_GE(k, n);
+  }
+  return out;
+}
+
+TEST(RtWorkers, RecordsAreBitIdenticalWhicheverWorkerRunsThem) {
+  json steel = DefaultConfigJson(), gentle = DefaultConfigJson();
+  steel["environment"]["name"] = "steel";
+  gentle["operator"]["profile"]["amplitude"] = 3.0;
+  gentle["seed"] = 7;
+  const std::vector<json> configs = {DefaultConfigJson(), steel, gentle, DefaultConfigJson()};
+  const long long n = 3000;
+  const auto single = RunRecords(1, false, configs, n);
+  const auto spread = RunRecords(2, true, configs, n);
+  ASSERT_EQ(single.size(), configs.size() * n);
+  ASSERT_EQ(spread.size(), single.size());
+  // Independent reference: the core stepped directly.
+  std::vector<TelemetryValues> direct;
+  for (const auto& c : configs) {
+    Experiment e(LoadExperimentConfig(c));
+    for (long long k = 0; k < n; ++k) direct.push_back(ToValues(e.Step()));
+  }
+  EXPECT_EQ(std::memcmp(single.data(), direct.data(), direct.size() * sizeof(TelemetryValues)), 0);
+  EXPECT_EQ(std::memcmp(spread.data(), direct.data(), direct.size() * sizeof(TelemetryValues)), 0);
+}
+
+// ---- Live input: the next frame a client gets shows it, and it may come early.
+
+struct Capture {
+  std::mutex mu;
+  std::vector<json> telemetry;
+};
+
+struct LiveRig {
+  ServerConfig config;
+  RtLoop rt{Options(2)};
+  Experiments reg{config, rt};
+  FoxgloveHub hub;
+  Publisher pub{reg, config, hub};
+  std::shared_ptr<Subscriber> sub = std::make_shared<Subscriber>();
+  Capture cap;
+
+  explicit LiveRig(double frame_hz) {
+    json live = DefaultConfigJson();
+    live["operator"]["profile"] = {{"type", "live"}};
+    live["operator"]["hand"]["damping"] = 0;
+    reg.Create(CreateRequest{.id = "live", .config = live});
+    sub->frame_hz = frame_hz;
+    sub->send = [this](std::shared_ptr<const std::string> f, bool telemetry, int) {
+      sub->transit_frames -= 1;
+      sub->transit_bytes -= static_cast<std::int64_t>(f->size());
+      if (!telemetry) return;
+      std::lock_guard lock(cap.mu);
+      cap.telemetry.push_back(json::parse(*f));
+    };
+    reg.Subscribe("live", sub);
+    rt.Start();
+  }
+  ~LiveRig() {
+    rt.Stop();
+    reg.DrainReturned();
+  }
+  std::size_t Frames() {
+    std::lock_guard lock(cap.mu);
+    return cap.telemetry.size();
+  }
+  // The f_h of a frame's newest row.
+  double NewestFh(std::size_t i) {
+    std::lock_guard lock(cap.mu);
+    const json& f = cap.telemetry[i];
+    const auto& fields = f["fields"];
+    const auto k = static_cast<std::size_t>(std::find(fields.begin(), fields.end(), "f_h") - fields.begin());
+    return f["rows"].back()[k].get<double>();
+  }
+  void PublishFor(int passes) {
+    for (int i = 0; i < passes; ++i) pub.PublishOnce(MonotonicNs()), SleepMs(1);
+  }
+};
+
+TEST(LiveInput, TheNextFrameShowsItEvenWhenFramesAreDueEveryPass) {
+  LiveRig rig(1000);  // a frame is due at every pass
+  rig.PublishFor(50);
+  ASSERT_GT(rig.Frames(), 5u);
+  for (int k = 1; k <= 5; ++k) {
+    const double value = 2.0 + 0.25 * k;
+    const std::size_t before = rig.Frames();
+    ASSERT_TRUE(rig.reg.SetLiveForce("live", value));
+    for (int i = 0; i < 3000 && rig.Frames() == before; ++i) rig.PublishFor(1);
+    ASSERT_GT(rig.Frames(), before);
+    EXPECT_EQ(rig.NewestFh(before), value) << "the first frame after the input";
+    rig.PublishFor(10);
+    for (std::size_t i = before; i < rig.Frames(); ++i) EXPECT_EQ(rig.NewestFh(i), value);
+  }
+}
+
+TEST(LiveInput, AFrameThatShowsItGoesOutEarly) {
+  LiveRig rig(0.1);  // a regular frame only every 10 s, and no frame fills up before
+  rig.sub->frame_rows = 100000;
+  rig.sub->next_frame_ns = MonotonicNs() + 10'000'000'000;
+  rig.PublishFor(30);
+  ASSERT_EQ(rig.Frames(), 0u);
+  ASSERT_TRUE(rig.reg.SetLiveForce("live", 7.5));
+  for (int i = 0; i < 3000 && rig.Frames() == 0; ++i) rig.PublishFor(1);  // at most ~3 s < 10 s
+  ASSERT_EQ(rig.Frames(), 1u);
+  EXPECT_EQ(rig.NewestFh(0), 7.5);
+}
+
+TEST(LiveInput, TimingRule) {
+  const LiveInput none{0, 0, 0}, sent{1, 0, 0}, applied{1, 1, 500};
+  EXPECT_EQ(LiveInputTiming(none, 0, true, 1000), LiveTiming::kAsDue);
+  EXPECT_EQ(LiveInputTiming(sent, 0, true, 1000), LiveTiming::kHold);     // not applied yet
+  EXPECT_EQ(LiveInputTiming(applied, 0, true, 400), LiveTiming::kHold);   // rows older than it
+  EXPECT_EQ(LiveInputTiming(applied, 0, false, 0), LiveTiming::kHold);    // no rows
+  EXPECT_EQ(LiveInputTiming(applied, 0, true, 500), LiveTiming::kNow);
+  EXPECT_EQ(LiveInputTiming(applied, 1, true, 500), LiveTiming::kAsDue);  // already shown
+}
+
+}  // namespace
+}  // namespace haptics::server
