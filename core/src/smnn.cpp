@@ -53,13 +53,13 @@ SmnnParams IdentifyingSmnnParams() {
   p.dead_zone = 0.002;
   p.confidence.sd_ratio = 0.1;
   p.confidence.activity_samples = 2000;
-  p.metric_init = 3.0;
+  p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
   p.input.bias = true;
   p.input.velocity_scale = 0.05;
   p.input.origin_force = 0.05;
   p.input.scale_force = 1.0;
-  p.input.scale_factor = 4.0;
+  p.input.scale_factor = 8.0;
   p.input.peak_scale_factor = 0.4;
   p.input.onset_tolerance = 0.25;
   return p;

@@ -1,9 +1,11 @@
 // Fidelity suite: every estimator scored pointwise (score.h) over a matrix of
 // materials, inputs and plants, seeds 1..N, against the material's ground truth.
 //
-//   fidelity [--full] [--seeds N] [--duration S] [--markdown]
+//   fidelity [--full] [--seeds N] [--duration S] [--markdown] [--set PATH=VALUE ...]
 //
 // Quick mode (CTest): seeds 1-3, 10 s per run. --full: seeds 1-10 (the README table).
+// --set applies to every case before its own settings (to score a variant of the
+// estimator over the whole matrix).
 // Prints one row per case (worst over seeds of the SMNN's p90, coverage and wrong
 // share; RLS and Hunt-Crossley p90 beside), then the group summaries, and exits 1 when
 // a group breaks its regression limit (limits at the bottom of this file: the measured
@@ -121,6 +123,7 @@ int main(int argc, char** argv) {
   bool full = false, markdown = false;
   int seeds = 3;
   double duration = 10.0;
+  std::vector<std::string> common_sets;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--full")) {
       full = true;
@@ -131,8 +134,10 @@ int main(int argc, char** argv) {
       seeds = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--duration") && i + 1 < argc) {
       duration = std::atof(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--set") && i + 1 < argc && std::strchr(argv[i + 1], '=')) {
+      common_sets.emplace_back(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: fidelity [--full] [--seeds N] [--duration S] [--markdown]\n");
+      std::fprintf(stderr, "usage: fidelity [--full] [--seeds N] [--duration S] [--markdown] [--set PATH=VALUE ...]\n");
       return 2;
     }
   }
@@ -156,7 +161,9 @@ int main(int argc, char** argv) {
     Worst w;
     for (int seed = 1; seed <= seeds; ++seed) {
       json j = haptics::DefaultConfigJson();
-      for (const std::string& set : c.sets) {
+      std::vector<std::string> sets = common_sets;
+      sets.insert(sets.end(), c.sets.begin(), c.sets.end());
+      for (const std::string& set : sets) {
         const std::size_t eq = set.find('=');
         haptics::SetByPath(j, set.substr(0, eq), set.substr(eq + 1));
       }
@@ -190,7 +197,7 @@ int main(int argc, char** argv) {
     const Group& g;
     double median_p90, median_coverage, median_wrong;
   };
-  const Limit limits[] = {{"preset", preset, 0.50, 0.75, 0.08}, {"matrix", matrix, 0.50, 0.70, 0.15}};
+  const Limit limits[] = {{"preset", preset, 0.30, 0.80, 0.03}, {"matrix", matrix, 0.40, 0.75, 0.12}};
   bool ok = true;
   for (const Limit& l : limits) {
     const double p90 = haptics::Median(l.g.p90), cov = haptics::Median(l.g.coverage), wrong = haptics::Median(l.g.wrong);
