@@ -197,7 +197,7 @@ int main(int argc, char** argv) {
     const Group& g;
     double median_p90, median_coverage, median_wrong;
   };
-  const Limit limits[] = {{"preset", preset, 0.30, 0.80, 0.03}, {"matrix", matrix, 0.40, 0.75, 0.12}};
+  const Limit limits[] = {{"preset", preset, 0.30, 0.80, 0.03}, {"matrix", matrix, 0.33, 0.75, 0.09}};
   bool ok = true;
   for (const Limit& l : limits) {
     const double p90 = haptics::Median(l.g.p90), cov = haptics::Median(l.g.coverage), wrong = haptics::Median(l.g.wrong);
