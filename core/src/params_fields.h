@@ -114,6 +114,7 @@ void Fields(Io& io, Is<InputScaling> auto& in) {
   io.Number("scale_factor", in.scale_factor);
   io.Number("peak_scale_factor", in.peak_scale_factor);
   io.Number("onset_tolerance", in.onset_tolerance);
+  io.Number("range_max", in.range_max);
 }
 
 template <class Io>
@@ -121,6 +122,7 @@ void Fields(Io& io, Is<SmnnConfidence> auto& c) {
   io.Number("sd_ratio", c.sd_ratio);
   io.Number("residual_samples", c.residual_samples);
   io.Number("activity_samples", c.activity_samples);
+  io.Number("fit_ratio", c.fit_ratio);
 }
 
 template <class Io>

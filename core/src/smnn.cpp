@@ -34,9 +34,11 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckPositive(JoinPath(path, "input.scale_factor"), input.scale_factor, 1e3);
   CheckRange(JoinPath(path, "input.peak_scale_factor"), input.peak_scale_factor, 0.0, 1e3);
   CheckRange(JoinPath(path, "input.onset_tolerance"), input.onset_tolerance, 0.0, 1e3);
+  CheckRange(JoinPath(path, "input.range_max"), input.range_max, 0.0, 1e3);
   CheckPositive(JoinPath(path, "confidence.sd_ratio"), confidence.sd_ratio, 1e3);
   CheckRange(JoinPath(path, "confidence.residual_samples"), confidence.residual_samples, 1.0, 1e9);
   CheckRange(JoinPath(path, "confidence.activity_samples"), confidence.activity_samples, 1.0, 1e9);
+  CheckRange(JoinPath(path, "confidence.fit_ratio"), confidence.fit_ratio, 0.0, 1.0);
   CheckRange(JoinPath(path, "dead_zone"), dead_zone, 0.0, 1.0);
   if (input.scale_force > 0.0 && input.origin_force > 0.0 && !(input.scale_force > input.origin_force)) {
     throw ParamError(JoinPath(path, "input.scale_force"), "must exceed input.origin_force (" +
@@ -53,6 +55,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.dead_zone = 0.002;
   p.confidence.sd_ratio = 0.1;
   p.confidence.activity_samples = 2000;
+  p.confidence.fit_ratio = 0.004;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
   p.input.bias = true;
@@ -62,6 +65,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.input.scale_factor = 8.0;
   p.input.peak_scale_factor = 0.4;
   p.input.onset_tolerance = 0.25;
+  p.input.range_max = 3.0;
   return p;
 }
 
@@ -136,6 +140,7 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
 
 double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
   const double S = e.force - target;  // (3)
+  s.residual = S;
   if (Latch(s, e, target)) return S;
   s.target_peak = std::max(s.target_peak, std::abs(target));
   // Dead zone: inside it the map already fits within the data's accuracy; learning on
@@ -246,6 +251,17 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
   }
   if (in.scale_force > 0.0) {
     const double extent = e.x - Origin(s);
+    if (s.scale_latched && in.range_max > 0.0 && extent > in.range_max * s.scale && std::isfinite(extent)) {
+      // Out of the neurons' range: a unit that puts the present penetration mid-range.
+      const double origin = s.origin;
+      const bool origin_latched = s.origin_latched;
+      Restart(s);
+      s.origin = origin;
+      s.origin_latched = origin_latched;
+      s.scale = 2.0 * extent / in.range_max;
+      s.scale_latched = true;
+      return true;
+    }
     if (!s.scale_latched) {
       // The unit: scale_factor × the penetration at scale_force, or, for a press that
       // turns back before reaching it (a small force), peak_scale_factor × the deepest
@@ -273,7 +289,9 @@ StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contac
   // Without the information metric the network has no measure of its own confidence
   // (k_sd = 0): it claims every contact sample, and the scorer shows what that is worth.
   const bool confident = p_.metric == SmnnMetric::kEuclidean || out.sd <= p_.confidence.sd_ratio * std::abs(e.stiffness);
-  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident;
+  const bool fits = p_.confidence.fit_ratio <= 0.0 || std::abs(s.residual) <= p_.confidence.fit_ratio * s.target_peak;
+  const bool passive = p_.metric == SmnnMetric::kEuclidean || e.stiffness > 0.0;
+  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident && fits && passive;
   if (out.ok) {
     s.k_held = e.stiffness;
     s.identified = true;

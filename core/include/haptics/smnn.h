@@ -67,8 +67,13 @@
 // g_i = ∂τ_i/∂x = f'(a_i)·w1_i,x/scale. P is the inverse of the (forgotten) information
 // of the hidden outputs seen, so var(k) ≈ σ_S²·gᵀPg, σ_S² the recent variance of the
 // a-priori residual S (exponential average over `confidence.residual_samples`). k is
-// identified (`k_ok`) while in contact and sd ≤ `confidence.sd_ratio`·|k|; otherwise
-// the published stiffness holds its last identified value (never wanders).
+// identified (`k_ok`) while in contact, k > 0, sd ≤ `confidence.sd_ratio`·|k| and the
+// map fits the present force, |S| ≤ `confidence.fit_ratio` × the peak force seen; otherwise
+// the published stiffness holds its last identified value (never wanders). The fit test
+// matters where the statistics cannot see a bad map: a relative sd is easily small on
+// an absurdly large |k|, and the averaged σ_S² lags a map that has just gone wrong here.
+// A negative stiffness is never identified: every material this tool models is passive
+// and monotone in penetration.
 //
 // Re-identification. The position origin latches on a rising edge of the contact
 // detector only (never in the middle of a contact, e.g. right after the environment
@@ -76,7 +81,12 @@
 // `input.onset_tolerance`·scale from the origin means the surface moved: the network
 // restarts from its initial weights. A first press that turns back before its force
 // reaches scale_force latches the unit from its deepest penetration instead
-// (`input.peak_scale_factor`), so a light touch is learned too.
+// (`input.peak_scale_factor`), so a light touch is learned too. A penetration beyond
+// `input.range_max` units (a press much deeper than the one that latched the unit, or
+// a damped approach that reached scale_force early) leaves the range the hidden
+// neurons cover (with W1 in [−1, 1] they saturate a few units out, and ∂NNF/∂x → 0):
+// the unit re-latches so that the present penetration is range_max/2 units, and the
+// network restarts.
 //
 // Guards. XᵀX, T_HᵀT_H and T_HᵀPT_H are floored at 1e-12 (the paper divides by them;
 // with no bias input X = 0 is reachable). `weight_bound` > 0 projects each hidden row
@@ -109,6 +119,7 @@ struct InputScaling {
   double scale_factor = 4.0;     //!< unit length per latched penetration [-]
   double peak_scale_factor = 0.0;  //!< > 0: a first press that turns back below scale_force latches this × its depth [-]
   double onset_tolerance = 0.0;  //!< > 0: restart when a contact begins this many scales from the origin [-]
+  double range_max = 0.0;        //!< > 0: a penetration beyond this many units re-latches the unit and restarts [-]
 };
 
 enum class SmnnForgetting {
@@ -120,6 +131,7 @@ struct SmnnConfidence {
   double sd_ratio = 0.05;          //!< identified while k_sd ≤ sd_ratio·|k| [-]
   double residual_samples = 1000;  //!< averaging length of σ_S² [samples]
   double activity_samples = 5000;  //!< averaging length of the learning activity Δk [samples]
+  double fit_ratio = 0.0;          //!< > 0: identified only while |S| ≤ fit_ratio × peak |target| [-]
 };
 
 enum class SmnnMetric {
@@ -183,6 +195,7 @@ struct SmnnState {
   double k_held = 0.0;        //!< last identified stiffness [N/m]
   double target_peak = 0.0;   //!< peak |target| since the (re)start [N]
   double activity = 0.0;      //!< recent mean Δk the learning makes at the present point [N/m per sample]
+  double residual = 0.0;      //!< S of the last Learn (a priori) [N]
   bool identified = false;    //!< some stiffness identified since the last (re)start
 };
 
