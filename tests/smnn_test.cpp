@@ -384,14 +384,64 @@ TEST(SmnnIdentifying, UnidentifiedStiffnessHoldsTheLastIdentifiedValue) {
   EXPECT_EQ(k.k, 1234.0);
   s.activity = 0.0;
   s.residual_var = 0.0;
+  s.residual = 0.0;
+  s.target_peak = 10.0;
   s.updates = 1;
   k = net.Identify(s, e, /*in_contact=*/false);
   EXPECT_FALSE(k.ok);
   EXPECT_EQ(k.k, 1234.0);
   k = net.Identify(s, e, /*in_contact=*/true);
+  ASSERT_GT(e.stiffness, 0.0);
   EXPECT_TRUE(k.ok);
   EXPECT_EQ(k.k, e.stiffness);
   EXPECT_EQ(s.k_held, e.stiffness);
+}
+
+// The map must fit the present force: |S| above fit_ratio × the peak force withholds k,
+// at the bound it does not; and a negative stiffness is never identified.
+TEST(SmnnIdentifying, IdentifiedOnlyWhereTheMapFitsAndTheStiffnessIsPositive) {
+  const Smnn net(IdentifyingSmnnParams());
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  s.activity = 0.0;
+  s.residual_var = 0.0;
+  s.updates = 1;
+  s.target_peak = 10.0;
+  const SmnnEval e = net.Evaluate(s, s.origin + 0.5 * s.scale, 0.0);
+  ASSERT_GT(e.stiffness, 0.0);
+  const double bound = net.params().confidence.fit_ratio * s.target_peak;
+  ASSERT_GT(bound, 0.0);
+  s.residual = -bound;
+  EXPECT_TRUE(net.Identify(s, e, true).ok);
+  s.residual = 1.01 * bound;
+  EXPECT_FALSE(net.Identify(s, e, true).ok);
+  s.residual = 0.0;
+  SmnnEval negative = e;
+  negative.stiffness = -e.stiffness;
+  EXPECT_FALSE(net.Identify(s, negative, true).ok);
+  EXPECT_EQ(net.Identify(s, negative, true).k, e.stiffness);  // the last identified value
+}
+
+// A penetration beyond range_max units: the origin stays, the unit re-latches so that
+// the present penetration is range_max/2 units, and the network restarts.
+TEST(SmnnIdentifying, PenetrationBeyondTheRangeRelatchesTheUnit) {
+  const Smnn net(IdentifyingSmnnParams());
+  const double range = net.params().input.range_max;
+  ASSERT_GT(range, 0.0);
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  const double origin = s.origin, scale = s.scale;
+  for (int i = 0; i < 50; ++i) net.Learn(s, net.Evaluate(s, origin + 0.5 * scale, 0.0), 3.0);
+  ASSERT_GT(s.updates, 0);
+  const SmnnState before = s;
+  net.Learn(s, net.Evaluate(s, origin + 0.99 * range * scale, 0.0), 5.0);  // inside: no restart
+  EXPECT_EQ(s.restarts, before.restarts);
+  const double deep = origin + 1.5 * range * scale;
+  net.Learn(s, net.Evaluate(s, deep, 0.0), 8.0);
+  EXPECT_EQ(s.restarts, before.restarts + 1);
+  EXPECT_EQ(s.origin, origin);
+  EXPECT_TRUE(s.origin_latched && s.scale_latched);
+  EXPECT_DOUBLE_EQ(s.scale, 2.0 * (deep - origin) / range);
+  EXPECT_EQ(s.w2, net.Initial(7).w2);
+  EXPECT_DOUBLE_EQ(net.Evaluate(s, deep, 0.0).input(0), range / 2.0);
 }
 
 // k_sd² = σ_S²·gᵀPg + (recent net Δk)²; gᵀPg equals the quadratic form computed
