@@ -52,10 +52,10 @@ SmnnParams IdentifyingSmnnParams() {
   p.metric = SmnnMetric::kInformation;
   p.hidden_rate = 0.0;
   p.forgetting = 0.9995;
-  p.dead_zone = 0.002;
+  p.dead_zone = 0.003;
   p.confidence.sd_ratio = 0.1;
   p.confidence.activity_samples = 2000;
-  p.confidence.fit_ratio = 0.004;
+  p.confidence.fit_ratio = 0.006;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
   p.input.bias = true;
