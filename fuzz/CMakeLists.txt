@@ -1,19 +1,39 @@
-# libFuzzer harnesses, built with clang when the top level is configured with
-# -DHAPTICS_FUZZ=ON (scripts/fuzz.sh does that in build-fuzz/). The whole tree is then
-# compiled with -fsanitize=fuzzer-no-link,address,undefined; each harness links libFuzzer.
-if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  message(FATAL_ERROR "HAPTICS_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14)")
+# The harnesses in two builds:
+# - HAPTICS_FUZZ=ON (scripts/fuzz.sh, in build-fuzz/ with clang): libFuzzer harnesses;
+#   the whole tree is compiled with -fsanitize=fuzzer-no-link,address,undefined.
+# - the normal build: each harness linked with replay_main.cpp, and a CTest
+#   (fuzz_replay_NAME) that replays its seeds (fuzz/seeds/NAME/), the findings kept
+#   there included. It costs seconds, where a second, instrumented build of the tree
+#   in every test run would cost minutes of CI.
+set(harness_libs_config haptics_io)
+set(harness_libs_model haptics_io)
+set(harness_libs_router haptics_server_lib)
+set(harness_libs_ws haptics_foxglove_protocol)
+if(HAPTICS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HAPTICS_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  foreach(name config model router ws)
+    add_executable(fuzz_${name} fuzz_${name}.cpp)
+    target_link_libraries(fuzz_${name} PRIVATE ${harness_libs_${name}})
+    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+elseif(HAPTICS_BUILD_TESTS)
+  # fuzz_router includes <fuzzer/FuzzedDataProvider.h>, a header-only class that ships
+  # with clang; the gcc build borrows it from there.
+  file(GLOB provider_dirs /usr/lib/llvm-*/lib/clang/*/include)
+  find_path(HAPTICS_FUZZED_DATA_PROVIDER_DIR fuzzer/FuzzedDataProvider.h PATHS ${provider_dirs} NO_DEFAULT_PATH)
+  foreach(name config model router ws)
+    if(name STREQUAL "router" AND NOT HAPTICS_FUZZED_DATA_PROVIDER_DIR)
+      message(STATUS "fuzzer/FuzzedDataProvider.h not found (clang): no fuzz_replay_router")
+      continue()
+    endif()
+    add_executable(fuzz_replay_${name} fuzz_${name}.cpp replay_main.cpp)
+    target_link_libraries(fuzz_replay_${name} PRIVATE ${harness_libs_${name}})
+    if(name STREQUAL "router")
+      target_include_directories(fuzz_replay_${name} SYSTEM PRIVATE ${HAPTICS_FUZZED_DATA_PROVIDER_DIR})
+    endif()
+    add_test(NAME fuzz_replay_${name} COMMAND fuzz_replay_${name} ${CMAKE_CURRENT_SOURCE_DIR}/seeds/${name})
+    set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT 120 LABELS fuzz)
+  endforeach()
 endif()
-
-foreach(name config model)
-  add_executable(fuzz_${name} fuzz_${name}.cpp)
-  target_link_libraries(fuzz_${name} PRIVATE haptics_io)
-  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
-endforeach()
-add_executable(fuzz_router fuzz_router.cpp)
-target_link_libraries(fuzz_router PRIVATE haptics_server_lib)
-add_executable(fuzz_ws fuzz_ws.cpp)
-target_link_libraries(fuzz_ws PRIVATE haptics_foxglove_protocol)
-foreach(name router ws)
-  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
-endforeach()

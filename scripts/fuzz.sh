@@ -2,7 +2,7 @@
 # libFuzzer harnesses (fuzz/), built with Debian's clang-14 in build-fuzz/ (ASan + UBSan,
 # leak detection on):
 #   scripts/fuzz.sh build          configure and build the harnesses
-#   scripts/fuzz.sh smoke NAME     one harness for 20000 executions (CTest runs this)
+#   scripts/fuzz.sh smoke NAME     one harness for 20000 executions
 #   scripts/fuzz.sh run [RUNS]     build, then every harness for RUNS executions
 #                                  (default 1000000); prints each one's count and result
 # Harnesses: config (experiment config loader), model (model JSON and dataset CSV),

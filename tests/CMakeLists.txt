@@ -40,20 +40,8 @@ add_test(NAME k8s_sweep_job
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifest_test.py $<TARGET_FILE:hapticsim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(k8s_sweep_job PROPERTIES TIMEOUT 300)
 
-# Fuzz smoke: the libFuzzer harnesses (fuzz/) built with clang in build-fuzz/ by
-# scripts/fuzz.sh, then a short run of each; the full 1 M-execution runs are
-# `bash scripts/fuzz.sh run` (README).
-find_program(HAPTICS_FUZZ_CLANG NAMES clang++-14)
-if(HAPTICS_FUZZ_CLANG AND NOT HAPTICS_FUZZ AND NOT HAPTICS_SANITIZE)
-  add_test(NAME fuzz_build COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh build)
-  set_tests_properties(fuzz_build PROPERTIES FIXTURES_SETUP fuzz TIMEOUT 1500 LABELS fuzz)
-  foreach(name config model router ws)
-    add_test(NAME fuzz_smoke_${name} COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh smoke ${name})
-    set_tests_properties(fuzz_smoke_${name} PROPERTIES FIXTURES_REQUIRED fuzz TIMEOUT 300 LABELS fuzz)
-  endforeach()
-else()
-  message(STATUS "clang++-14 not found: no fuzz smoke tests (scripts/install-deps.sh installs it)")
-endif()
+# The fuzz harnesses' seeds and kept findings replay in CTest (fuzz_replay_*, defined
+# in fuzz/CMakeLists.txt); libFuzzer runs are scripts/fuzz.sh (README).
 
 # Server API, stream and shutdown tests (tests/server/).
 add_subdirectory(server)

@@ -191,13 +191,15 @@ int main(int argc, char** argv) {
     if (!met) ++g.target_misses;
   }
   // Regression limits: the quick mode's measured group figures (seeds 1-3) with a
-  // margin. Median over cases of the worst-over-seeds figures; see the README.
+  // margin. Median over cases of the worst-over-seeds figures; see the README. They
+  // hold the default mode only: the worst over more seeds is a different figure.
   struct Limit {
     const char* name;
     const Group& g;
     double median_p90, median_coverage, median_wrong;
   };
   const Limit limits[] = {{"preset", preset, 0.30, 0.80, 0.03}, {"matrix", matrix, 0.33, 0.75, 0.09}};
+  const bool judged = seeds == 3 && duration == 10.0 && common_sets.empty();
   bool ok = true;
   for (const Limit& l : limits) {
     const double p90 = haptics::Median(l.g.p90), cov = haptics::Median(l.g.coverage), wrong = haptics::Median(l.g.wrong);
@@ -206,8 +208,8 @@ int main(int argc, char** argv) {
                 "wrong %.2f%% (limit %.0f%%); RLS median p90 %.1f%%; issue targets missed in %d of %zu cases: %s\n",
                 l.name, 100 * p90, 100 * l.median_p90, 100 * cov, 100 * l.median_coverage, 100 * wrong,
                 100 * l.median_wrong, 100 * haptics::Median(l.g.rls_p90), l.g.target_misses, l.g.p90.size(),
-                pass ? "PASS" : "FAIL");
-    ok = ok && pass;
+                judged ? (pass ? "PASS" : "FAIL") : "not judged (limits hold seeds 1-3, 10 s, no --set)");
+    ok = ok && (pass || !judged);
   }
   return ok ? 0 : 1;
 }

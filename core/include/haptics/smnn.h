@@ -169,8 +169,8 @@ double ConvergenceTimeBound(double s0, double alpha, double b_force_rate, int ne
 
 //! The contact-identifying configuration (see the header comment): Table I's n, α, σ and
 //! initial weights, the information metric with W1 fixed, contact-relative inputs.
-//! Measured on the gel/sponge/steel presets (hapticsim reproduce, seeds 1-10): k within
-//! ±12.2 % of the truth in every penetration band.
+//! P0, the input unit, the dead zone and the fit test were chosen on the fidelity
+//! matrix (tests/fidelity), not on the presets; its figures are in the README.
 SmnnParams IdentifyingSmnnParams();
 
 //! The offline memorization configuration: Table I's α, σ and initial weights, the
