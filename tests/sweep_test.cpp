@@ -168,7 +168,9 @@ TEST(SweepCsv, NaNAndNullAreEmptyCells) {
   const std::vector<std::string> header = cells(csv.substr(0, csv.find('\n')));
   const std::vector<std::string> row = cells(csv.substr(csv.find('\n') + 1, csv.size() - csv.find('\n') - 2));
   ASSERT_EQ(header.size(), row.size());
-  for (const char* name : {"smnn.k_err_p50", "rls.k_err_p90", "smnn.t_identify_s", "diverged_at_s"}) {
+  // NaN by construction: no contact sample after the scorer's 0.5 s in a 0.3 s run (the
+  // time to identify is not: it counts from the first contact).
+  for (const char* name : {"smnn.k_err_p50", "rls.k_err_p90", "smnn.k_err_p90", "diverged_at_s"}) {
     const auto at = std::find(header.begin(), header.end(), name) - header.begin();
     EXPECT_EQ(row[static_cast<std::size_t>(at)], "") << name;
   }
