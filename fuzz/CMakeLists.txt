@@ -20,9 +20,15 @@ if(HAPTICS_FUZZ)
   endforeach()
 elseif(HAPTICS_BUILD_TESTS)
   # fuzz_router includes <fuzzer/FuzzedDataProvider.h>, a header-only class that ships
-  # with clang; the gcc build borrows it from there.
+  # with clang. The gcc build takes that one header from the installed clang into the
+  # build tree (clang's include directory itself holds clang's own stddef.h and the
+  # like, which gcc cannot read).
   file(GLOB provider_dirs /usr/lib/llvm-*/lib/clang/*/include)
   find_path(HAPTICS_FUZZED_DATA_PROVIDER_DIR fuzzer/FuzzedDataProvider.h PATHS ${provider_dirs} NO_DEFAULT_PATH)
+  if(HAPTICS_FUZZED_DATA_PROVIDER_DIR)
+    configure_file(${HAPTICS_FUZZED_DATA_PROVIDER_DIR}/fuzzer/FuzzedDataProvider.h
+                   ${CMAKE_CURRENT_BINARY_DIR}/include/fuzzer/FuzzedDataProvider.h COPYONLY)
+  endif()
   foreach(name config model router ws)
     if(name STREQUAL "router" AND NOT HAPTICS_FUZZED_DATA_PROVIDER_DIR)
       message(STATUS "fuzzer/FuzzedDataProvider.h not found (clang): no fuzz_replay_router")
@@ -31,7 +37,7 @@ elseif(HAPTICS_BUILD_TESTS)
     add_executable(fuzz_replay_${name} fuzz_${name}.cpp replay_main.cpp)
     target_link_libraries(fuzz_replay_${name} PRIVATE ${harness_libs_${name}})
     if(name STREQUAL "router")
-      target_include_directories(fuzz_replay_${name} SYSTEM PRIVATE ${HAPTICS_FUZZED_DATA_PROVIDER_DIR})
+      target_include_directories(fuzz_replay_${name} SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
     endif()
     add_test(NAME fuzz_replay_${name} COMMAND fuzz_replay_${name} ${CMAKE_CURRENT_SOURCE_DIR}/seeds/${name})
     set_tests_properties(fuzz_replay_${name} PROPERTIES TIMEOUT 120 LABELS fuzz)
