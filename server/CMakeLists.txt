@@ -24,6 +24,7 @@ add_library(haptics_server_lib STATIC
   src/publisher.cpp
   src/recording.cpp
   src/recording_csv.cpp
+  src/recording_file.cpp
   src/request.cpp
   src/router.cpp
   src/rt_loop.cpp

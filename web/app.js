@@ -136,15 +136,15 @@ function openStream() {
       else if (st === 'reconnecting') refreshList().catch(() => {});
       renderStatus();
     },
-    onTelemetry(fields, rows) {
-      if (!rows.length) return;
+    onTelemetry(fields, block) {
+      if (!block.n) return;
       const ti = fields.indexOf('t');
-      const t0 = rows[0][ti];
+      const t0 = block.value(ti, 0);
       if (t0 < state.lastT) ring.clear();  // a reset: a new run begins at t = 0
-      state.lastT = rows[rows.length - 1][ti];
-      ring.push(fields, rows);
+      state.lastT = block.value(ti, block.n - 1);
+      ring.push(fields, block);
       perf.telemetryFrames++;
-      perf.rows += rows.length;
+      perf.rows += block.n;
     },
     onStatus(s) {
       state.status = s;

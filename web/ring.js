@@ -30,18 +30,22 @@ export class Columns {
 
   get length() { return Math.min(this.head, this.capacity); }
 
-  // rows: arrays of values in `fields` order (the server's field list).
-  push(fields, rows) {
+  // block: one frame's rows (stream.js Block: value(field index, row)) in `fields`
+  // order (the server's field list). Each row is copied into one reused array, which
+  // the specs' `get(row, index)` read; nothing is allocated per row.
+  push(fields, block) {
     const cap = this.capacity;
     const key = fields.join(',');
     if (key !== this.fieldsKey) {
       this.fieldsKey = key;
       this.index = Object.fromEntries(fields.map((f, i) => [f, i]));
+      this.row = new Float64Array(fields.length);
     }
-    const ix = this.index;
+    const ix = this.index, row = this.row, nf = fields.length;
     const cols = this.names.map((n) => this.cols.get(n));
     const gets = this.specs.map((s) => s.get);
-    for (const row of rows) {
+    for (let r = 0; r < block.n; r++) {
+      for (let c = 0; c < nf; c++) row[c] = block.value(c, r);
       const i = this.head % cap;
       for (let c = 0; c < cols.length; c++) {
         let v = gets[c](row, ix);

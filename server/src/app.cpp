@@ -3,12 +3,10 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
-#include <filesystem>
 #include <random>
 
 #include "haptics/check.h"
 #include "problem.h"
-#include "recording_csv.h"
 
 namespace haptics::server {
 
@@ -100,25 +98,10 @@ void App::Shutdown() {
     publisher_.Stop();
     publisher_.PublishOnce(MonotonicNs());  // the last records still in the rings
   }
+  publisher_.CloseFiles();  // the recordings on disk get their last rows
   jobs_.Shutdown();
-  FlushRecordings();
   experiments_.CloseAllStreams();
   foxglove_.CloseAll();
-}
-
-void App::FlushRecordings() {
-  if (config_.recording.dir.empty()) return;
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::create_directories(config_.recording.dir, ec);
-  for (const auto& [e, subs] : experiments_.SnapshotAll()) {
-    const auto rows = e->recording->Rows();
-    if (rows.empty()) continue;
-    const fs::path path = fs::path(config_.recording.dir) / (e->id + ".csv");
-    const std::string error = WriteFileAtomically(path, RecordingCsv(rows));
-    if (!error.empty()) spdlog::error("recording {}: {}", e->id, error);
-    else spdlog::info("recording {}: {} rows written to {}", e->id, rows.size(), path.string());
-  }
 }
 
 ws_protocol::Grant App::OpenStream(const HttpRequest& req) {

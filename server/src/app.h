@@ -36,8 +36,8 @@ class App {
 
   //! Starts the real-time loop, the publisher and the job workers.
   void Start();
-  //! Stops the loop, drains telemetry into the recordings, joins the jobs, writes the
-  //! recordings to the recording directory and closes every stream. Idempotent.
+  //! Stops the loop, drains telemetry into the recordings and their files (closed then),
+  //! joins the jobs and closes every stream. Idempotent.
   void Shutdown();
 
   //! Every HTTP route except the WebSocket upgrade (pure: Router::Handle).
@@ -68,8 +68,6 @@ class App {
   Jobs& jobs() { return jobs_; }
 
  private:
-  void FlushRecordings();
-
   bool token_generated_;
   ServerConfig config_;
   std::unique_ptr<RtLoop> rt_;

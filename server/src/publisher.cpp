@@ -35,13 +35,47 @@ void Publisher::PublishOnce(std::int64_t now) {
     it = std::find(ids.begin(), ids.end(), it->first) == ids.end() ? foxglove_status_ns_.erase(it) : std::next(it);
   }
   foxglove_flush_now_ = false;
+  for (auto it = files_.begin(); it != files_.end();) {  // a removed experiment's file is closed (and kept)
+    it = std::find(ids.begin(), ids.end(), it->first) == ids.end() ? files_.erase(it) : std::next(it);
+  }
   for (auto& [e, subs] : snapshot) Publish(*e, subs, now);
   foxglove_.Flush(now, foxglove_flush_now_);
+}
+
+void Publisher::CloseFiles() {
+  for (auto& entry : files_) {
+    FileState& f = entry.second;
+    f.file->Flush(MonotonicNs());
+    f.recording->SetFileStatus(f.file->ToJson());
+  }
+  files_.clear();
 }
 
 void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscriber>>& subs, std::int64_t now) {
   Slot& slot = *e.slot;
   const double T = slot.sample_time;
+  RecordingFile* file = nullptr;
+  if (!config_.recording.dir.empty()) {
+    FileState& f = files_[e.id];
+    if (!f.file) {
+      f.file = std::make_unique<RecordingFile>(std::filesystem::path(config_.recording.dir) / (e.id + ".csv"));
+      f.recording = e.recording;
+      f.generation = e.recording->generation();
+    }
+    file = f.file.get();
+  }
+  on_grid_.clear();
+  // The rows of one run so far go to the file; a new run (reset, clear) restarts it.
+  const auto to_file = [&] {
+    if (!file) return;
+    if (auto& f = files_[e.id]; f.generation != e.recording->generation()) {
+      f.generation = e.recording->generation();
+      file->Restart();
+    }
+    file->Append(on_grid_, now);
+    on_grid_.clear();
+    if (file->wrote()) e.recording->SetFileStatus(file->ToJson());
+  };
   // 1. Drain the ring (lock-free) and record, holding the recording's lock only to append.
   batch_.clear();
   RtRecord r;
@@ -50,7 +84,8 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
       if (!batch_.empty()) {
         records_.clear();
         for (const auto& b : batch_) records_.push_back(b.r);
-        e.recording->AppendFromPublisher(records_, T);
+        e.recording->AppendFromPublisher(records_, T, &on_grid_);
+        to_file();
         batch_.clear();
       }
       e.recording->Clear();
@@ -61,7 +96,8 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
   }
   records_.clear();
   for (const auto& b : batch_) records_.push_back(b.r);
-  e.recording->AppendFromPublisher(records_, T);
+  e.recording->AppendFromPublisher(records_, T, &on_grid_);
+  to_file();
 
   // 2. Foxglove clients (foxglove_hub.h): messageData per subscription, status once per status period;
   //    the batches go out at once when these records show new live input.

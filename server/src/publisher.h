@@ -1,6 +1,7 @@
 // The publisher thread: every 2 ms it drains each experiment's telemetry ring,
-// appends to the recording, decimates per client, builds frames and hands them over,
-// and sends each client a status frame once per `status_hz`.
+// appends to the recording and its file on disk (recording_file.h), decimates per
+// client, builds frames and hands them over, and sends each client a status frame
+// once per `status_hz`.
 //
 // Nothing is formatted under the recording's lock. Per client, rows are taken on the
 // client's simulated-time grid (sample_hz) and within a wall-clock row budget
@@ -20,6 +21,7 @@
 
 #include "experiments.h"
 #include "foxglove_hub.h"
+#include "recording_file.h"
 #include "server_config.h"
 
 namespace haptics::server {
@@ -37,6 +39,8 @@ class Publisher {
   void Stop();
   //! One pass over every experiment (the thread's body; also the final drain).
   void PublishOnce(std::int64_t now_ns);
+  //! Writes and closes every recording file (shutdown, after the final PublishOnce).
+  void CloseFiles();
 
  private:
   void Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscriber>>& subs, std::int64_t now_ns);
@@ -48,6 +52,15 @@ class Publisher {
   std::vector<RtRecord> batch_;            //!< publisher-only scratch
   std::vector<TelemetryRecord> records_;   //!< publisher-only scratch
   bool foxglove_flush_now_ = false;        //!< publisher-only: records showed new live input
+  std::vector<TelemetryRecord> on_grid_;   //!< publisher-only scratch: the rows for the file
+  //! Recording files by experiment id (recording.dir; none when it is ""), with the
+  //! recording generation each last saw.
+  struct FileState {
+    std::unique_ptr<RecordingFile> file;
+    std::shared_ptr<Recording> recording;  //!< whose status shows the file's
+    long long generation = 0;
+  };
+  std::map<std::string, FileState> files_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

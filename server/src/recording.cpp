@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "haptics/json_reader.h"
+#include "recording_file.h"
 
 namespace haptics::server {
 
@@ -27,14 +28,15 @@ RecordingOptions RecordingChange::AppliedTo(RecordingOptions o) const {
   return o;
 }
 
-void Recording::AppendFromPublisher(const std::vector<TelemetryRecord>& rows, double sample_time) {
+void Recording::AppendFromPublisher(const std::vector<TelemetryRecord>& rows, double sample_time,
+                                    std::vector<TelemetryRecord>* on_grid) {
   std::lock_guard lock(mu_);
-  if (!options_.enabled || full_) return;
+  if (!options_.enabled) return;
   const long long every = std::max(1LL, std::llround(1.0 / (options_.sample_hz * sample_time)));
   for (const TelemetryRecord& r : rows) {
     if (std::llround(r.t / sample_time) % every != 0) continue;
-    if (static_cast<long long>(rows_.size()) >= options_.max_rows) break;
-    rows_.push_back(r);
+    if (on_grid) on_grid->push_back(r);
+    if (static_cast<long long>(rows_.size()) < options_.max_rows) rows_.push_back(r);
   }
   full_ = static_cast<long long>(rows_.size()) >= options_.max_rows;
 }
@@ -42,7 +44,10 @@ void Recording::AppendFromPublisher(const std::vector<TelemetryRecord>& rows, do
 void Recording::Apply(const RecordingOptions& options, bool clear) {
   std::lock_guard lock(mu_);
   options_ = options;
-  if (clear) rows_.clear();
+  if (clear) {
+    rows_.clear();
+    ++generation_;
+  }
   if (static_cast<long long>(rows_.size()) > options_.max_rows) rows_.resize(static_cast<std::size_t>(options_.max_rows));
   full_ = static_cast<long long>(rows_.size()) >= options_.max_rows;
 }
@@ -51,6 +56,17 @@ void Recording::Clear() {
   std::lock_guard lock(mu_);
   rows_.clear();
   full_ = false;
+  ++generation_;
+}
+
+long long Recording::generation() const {
+  std::lock_guard lock(mu_);
+  return generation_;
+}
+
+void Recording::SetFileStatus(nlohmann::json status) {
+  std::lock_guard lock(mu_);
+  file_status_ = std::move(status);
 }
 
 Recording::Info Recording::info() const {
@@ -65,11 +81,37 @@ std::vector<TelemetryRecord> Recording::Rows() const {
 
 nlohmann::json Recording::ToJson() const {
   const Info i = info();
+  nlohmann::json file;
+  {
+    std::lock_guard lock(mu_);
+    file = file_status_;
+  }
   return {{"enabled", i.options.enabled},
           {"sample_hz", i.options.sample_hz},
           {"rows", i.rows},
           {"max_rows", i.options.max_rows},
-          {"full", i.full}};
+          {"full", i.full},
+          {"memory_bytes", i.options.max_rows * static_cast<long long>(sizeof(TelemetryRecord))},
+          {"file", file}};
+}
+
+nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long queue_bytes, long long frame_rows,
+                           std::size_t clients) {
+  // A CSV row is at most 23 numbers of 24 characters and their separators.
+  constexpr long long kCsvRowBytes = 25 * static_cast<long long>(kTelemetryFields.size());
+  const long long recording = max_rows * static_cast<long long>(sizeof(TelemetryRecord));
+  // RtRecord: a TelemetryRecord and its step's monotonic time.
+  const long long ring = ring_records * static_cast<long long>(sizeof(TelemetryRecord) + sizeof(std::int64_t));
+  // The file's buffer is written once it holds kFlushBytes, after one publisher pass
+  // (at most a ring's worth of rows).
+  const long long file_buffer = static_cast<long long>(RecordingFile::kFlushBytes) + ring_records * kCsvRowBytes;
+  // Per client: frames queued in the session and in transit (each bounded by
+  // ws_queue_bytes), and the frame being built (JSON: a CSV-sized row; binary: less).
+  const long long per_client = 2 * queue_bytes + frame_rows * kCsvRowBytes;
+  const long long n = static_cast<long long>(clients);
+  return {{"recording_bytes", recording}, {"ring_bytes", ring}, {"file_buffer_bytes", file_buffer},
+          {"per_client_bytes", per_client}, {"clients", n},
+          {"bound_bytes", recording + ring + file_buffer + n * per_client}};
 }
 
 }  // namespace haptics::server

@@ -1,4 +1,6 @@
-// An experiment's recording: telemetry rows on a sample grid, in memory, bounded.
+// An experiment's recording: telemetry rows on a sample grid, in memory, bounded by
+// max_rows (then `full`); the publisher also streams them to a file on disk
+// (recording_file.h), which is not bounded by max_rows.
 //
 // The publisher appends under the recording's own lock and formats nothing while
 // holding it; readers take a copy of the rows (a memcpy) and format outside the lock,
@@ -43,11 +45,17 @@ class Recording {
  public:
   explicit Recording(const RecordingOptions& options) : options_(options) {}
 
-  //! Publisher: appends those of `rows` that fall on the sample grid (T: sample time [s]).
-  void AppendFromPublisher(const std::vector<TelemetryRecord>& rows, double sample_time);
+  //! Publisher: appends those of `rows` that fall on the sample grid (T: sample time [s]);
+  //! `on_grid` receives all of those while the recording is enabled, full or not (the file's rows).
+  void AppendFromPublisher(const std::vector<TelemetryRecord>& rows, double sample_time,
+                           std::vector<TelemetryRecord>* on_grid = nullptr);
   //! New options; rows beyond a smaller max_rows are dropped; `clear` empties it.
   void Apply(const RecordingOptions& options, bool clear);
   void Clear();
+  //! Counts clears (reset, `clear`, a new run): the publisher restarts the file when it changes.
+  long long generation() const;
+  //! Publisher: the file's status (RecordingFile::ToJson), shown in ToJson as "file".
+  void SetFileStatus(nlohmann::json status);
 
   struct Info {
     RecordingOptions options;
@@ -57,7 +65,8 @@ class Recording {
   Info info() const;
   //! A copy of the rows (taken under the lock; format it outside).
   std::vector<TelemetryRecord> Rows() const;
-  //! {"enabled", "sample_hz", "rows", "max_rows", "full"}.
+  //! {"enabled", "sample_hz", "rows", "max_rows", "full", "memory_bytes", "file"}.
+  //! memory_bytes: max_rows · sizeof(TelemetryRecord), the most its rows take.
   nlohmann::json ToJson() const;
 
  private:
@@ -65,6 +74,15 @@ class Recording {
   RecordingOptions options_;
   std::vector<TelemetryRecord> rows_;
   bool full_ = false;
+  long long generation_ = 0;
+  nlohmann::json file_status_;  //!< null while no file is written
 };
+
+//! The most memory one experiment takes [bytes], from the configuration: its
+//! recording, its telemetry ring, its file buffer, and per stream client the queues and
+//! the frame being built. {"recording_bytes", "ring_bytes", "file_buffer_bytes",
+//! "per_client_bytes", "clients", "bound_bytes"}.
+nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long queue_bytes, long long frame_rows,
+                           std::size_t clients);
 
 }  // namespace haptics::server

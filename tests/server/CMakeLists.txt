@@ -19,6 +19,15 @@ add_test(NAME server_stream_binary
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stream_binary_test.py $<TARGET_FILE:haptic-server>)
 set_tests_properties(server_stream_binary PROPERTIES TIMEOUT 120 LABELS server)
 
+# Recordings on disk: every row up to the last flush after a SIGKILL; RSS flat over a
+# long accelerated run.
+foreach(t kill rss)
+  add_test(NAME server_recording_file_${t}
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/recording_file_test.py $<TARGET_FILE:haptic-server> ${t})
+  set_tests_properties(server_recording_file_${t} PROPERTIES TIMEOUT 120 LABELS server)
+endforeach()
+set_tests_properties(server_recording_file_rss PROPERTIES RUN_SERIAL TRUE)
+
 # A short run of the load benchmark (the full one: build/server/haptic-load-bench).
 add_test(NAME server_load_bench_short
          COMMAND $<TARGET_FILE:haptic-load-bench> --n 4 --seconds 1 --warmup 0.5)

@@ -162,6 +162,14 @@ async function main() {
   const uplots = await page.locator('.uplot').count();
   check('page loads and the stream connects', true, `${figures.loadToStreamMs} ms to the first 200 rows`);
   check('five uPlot charts on the page', uplots === 5, `${uplots} charts`);
+  // The dashboard streams binary telemetry (binary32), decoded by web/stream.js.
+  const wire = await dash(() => {
+    const s = window.__dashboard.state.stream;
+    return { url: s.ws?.url ?? '', format: s.format, frames: s.frames, bad: s.badFrames, lists: s.fieldLists.size };
+  });
+  check('the stream is binary (format=binary32), every frame decoded',
+    wire.url.includes('format=binary32') && wire.frames > 0 && wire.bad === 0 && wire.lists === 1,
+    `${wire.url.replace(/token=[^&]*/, 'token=…')}: ${wire.frames} frames, ${wire.bad} undecodable`);
   await sleep(1000);
   check('no console errors on load', consoleErrors.length === 0, consoleErrors.join(' | '));
 
