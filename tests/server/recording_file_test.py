@@ -56,7 +56,14 @@ def test_kill(binary):
         f"cut line: {len(cut)} bytes; the first {common} rows equal recording.csv")
     s2 = Server(binary, "--token", TOKEN, rec_dir=s.rec_dir)  # a restart keeps the old file
     try:
-        kept = sorted(os.listdir(s.rec_dir))
+        # The new server opens the experiment's file (and moves the old one aside) when its
+        # publisher first records, which can come after "listening": wait for it, bounded.
+        deadline = time.monotonic() + 10
+        while True:
+            kept = sorted(os.listdir(s.rec_dir))
+            if ("default.1.csv" in kept and "default.csv" in kept) or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
         assert "default.1.csv" in kept and "default.csv" in kept, kept
         assert read_rows(os.path.join(s.rec_dir, "default.1.csv"))[0] == rows
     finally:
