@@ -184,6 +184,9 @@ async function main() {
   await page.fill('#new-id', 'web-steel');
   await page.click('#btn-create');
   await page.waitForSelector('#st-state:has-text("web-steel")');
+  // The forms fill from the new experiment's effective configuration once its view has
+  // loaded; a material picked before that is overwritten (seen once in CI as a timeout).
+  await page.waitForFunction(() => window.__dashboard.state.formsFor === 'web-steel', null, { timeout: 10_000 });
   await page.selectOption('#mat-type', 'preset:steel');
   await page.click('#btn-material');
   await page.click('#btn-reset');
