@@ -139,18 +139,24 @@ def test_stall(binary):
         time.sleep(1.5)
         # The loop's own sim/wall of each ~1 s window (steps and wall time taken on the
         # real-time thread, free of HTTP latency), and the client's view over the whole span.
-        before = s.json("GET", "/api/v1/experiments/default")["stats"]
+        # The claim is sim/wall >= 0.999 over the span with no step skipped. A single ~1 s
+        # window may read lower on a loaded host while catch-up repays a late tick (1 ms
+        # behind is 0.999 of a 1 s window); the loop absorbs up to 10 ms that way, so a
+        # window is held to 0.99 and the span, where a transient lag no longer counts, to 0.999.
+        first = s.json("GET", "/api/v1/experiments/default")
+        t0 = time.monotonic()
         windows = []
         for _ in range(5):
             r, view = steps_ratio(s, "default", 1.1)
             windows.append(view["stats"]["recent_sim_wall_ratio"])
+        span_s = time.monotonic() - t0
+        span = (view["t"] - first["t"]) / (span_s * view["speed"])
         stall_ratio, stall = steps_ratio(s, "stall", 2.0)
-        skipped = view["stats"]["skipped_steps"] - before["skipped_steps"]
-        ratio = min(windows)
-        log(f"stall: admitted with max_load 0: default sim/wall per 1 s window {[round(w, 5) for w in windows]}, "
-            f"last span seen by the client {r:.5f}, {skipped} steps skipped; the stall experiment "
+        skipped = view["stats"]["skipped_steps"] - first["stats"]["skipped_steps"]
+        log(f"stall: admitted with max_load 0: default sim/wall over {span_s:.1f} s {span:.5f}, "
+            f"per 1 s window {[round(w, 5) for w in windows]}, {skipped} steps skipped; the stall experiment "
             f"{stall_ratio:.4f} of real time (overruns {stall['stats']['overruns']})")
-        assert ratio >= 0.999 and skipped == 0, (windows, skipped)
+        assert span >= 0.999 and min(windows) >= 0.99 and skipped == 0, (span, windows, skipped)
         assert stall_ratio < 0.5 and stall["stats"]["overruns"] > 0, stall["stats"]
     finally:
         s.stop()
