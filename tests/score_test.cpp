@@ -6,6 +6,8 @@
 #include <cmath>
 #include <vector>
 
+#include "haptics/report.h"
+
 namespace haptics {
 namespace {
 
@@ -98,6 +100,35 @@ TEST(ScoreRun, BandsScoreTheirOwnSamples) {
   EXPECT_EQ(s.bands[1].k.smnn.contact, 500);
   EXPECT_DOUBLE_EQ(s.bands[1].k.smnn.wrong_share, 1.0);
   EXPECT_DOUBLE_EQ(s.bands[1].p_lo, 2e-3);
+}
+
+// Buffers left by another, longer run (other bands, other errors) score a run exactly
+// as fresh ones do.
+TEST(ScoreRun, ReusedBuffersScoreLikeFreshOnes) {
+  auto longer = Synthetic(3000, [](int i) { return 0.001 * (i % 400); }, [](int i) { return i % 3 != 0; });
+  for (int i = 0; i < 3000; ++i) longer[i].p = longer[i].t >= 0.5 ? 1e-3 + 1e-6 * (i % 700) : 0.0;
+  auto shorter = Synthetic(1500, [](int i) { return i < 1000 ? 0.05 : 0.3; }, [](int i) { return i >= 600; });
+  for (int i = 0; i < 1500; ++i) {
+    if (i >= 1000) shorter[i].p = 3e-3;
+    if (i >= 900 && i < 950) shorter[i].p = 0.0;  // a release where the longer run was in contact
+    shorter[i].k_true *= 1.0 + i / 1500.0;  // a stiffening material, errors unchanged
+    shorter[i].k_nn *= 1.0 + i / 1500.0;
+  }
+  ScoreBuffers buffers;
+  EXPECT_EQ(ToJson(ScoreRun(longer, BandSpec{{}, true}, {}, buffers)).dump(),
+            ToJson(ScoreRun(longer, BandSpec{{}, true})).dump());
+  const RunScore fresh = ScoreRun(shorter, BandSpec{{2e-3}, false});
+  const RunScore reused = ScoreRun(shorter, BandSpec{{2e-3}, false}, {}, buffers);
+  EXPECT_EQ(ToJson(reused).dump(), ToJson(fresh).dump());
+  ASSERT_EQ(reused.bands.size(), 2u);
+  EXPECT_EQ(reused.k.smnn.contact, 950);
+  EXPECT_EQ(reused.bands[1].k.smnn.contact, 500);
+  EXPECT_NEAR(reused.bands[1].k.smnn.k_err_p50, 0.3, 1e-12);
+  // Median true stiffness: contact is samples 500..899 and 950..1499, band 0 those up
+  // to 999, band 1 the rest (even counts: the mean of the two middle samples).
+  EXPECT_NEAR(reused.k_true, 1000.0 * (1.0 + 1024.5 / 1500.0), 1e-9);
+  EXPECT_NEAR(reused.bands[0].k_true, 1000.0 * (1.0 + 724.5 / 1500.0), 1e-9);
+  EXPECT_NEAR(reused.bands[1].k_true, 1000.0 * (1.0 + 1249.5 / 1500.0), 1e-9);
 }
 
 }  // namespace

@@ -105,6 +105,18 @@ TEST(RunSweepPoint, FiguresAreTheScorersOfThatConfiguration) {
   }
 }
 
+// A thread's buffers, left by a longer run of another point, give the same row as
+// fresh ones.
+TEST(RunSweepPoint, ReusedBuffersGiveTheSameRow) {
+  SweepSpec longer = SmallSweep();
+  longer.duration = 1.2;
+  SweepBuffers buffers;
+  RunSweepPoint(longer, 0, buffers);
+  const SweepSpec spec = SmallSweep();
+  EXPECT_EQ(RunSweepPoint(spec, 3, buffers).figures.dump(), RunSweepPoint(spec, 3).figures.dump());
+  EXPECT_EQ(buffers.run.records.size(), 8000u);  // 0.8 s, not the 1.2 s left before
+}
+
 TEST(RunSweep, SameRowsInGridOrderForAnyThreadCount) {
   const SweepSpec spec = SmallSweep();
   const std::vector<SweepRow> one = RunSweep(spec, {0, spec.grid.size()}, 1);

@@ -11,14 +11,11 @@
 #include "haptics/paper_figures.h"
 
 namespace haptics {
-namespace {
 
-}  // namespace
-
-RunOutput Run(const ExperimentConfig& config, double duration) {
+void Run(const ExperimentConfig& config, double duration, RunOutput& out) {
   Experiment experiment(config);
   const long long steps = std::llround(duration / config.sample_time);
-  RunOutput out;
+  out.records.clear();
   out.records.reserve(static_cast<std::size_t>(steps));
   for (long long i = 0; i < steps; ++i) {
     const TelemetryRecord& r = experiment.Step();
@@ -27,6 +24,11 @@ RunOutput Run(const ExperimentConfig& config, double duration) {
   }
   out.nonfinite_events = experiment.state().smnn.nonfinite_events;
   out.fault = experiment.faulted();
+}
+
+RunOutput Run(const ExperimentConfig& config, double duration) {
+  RunOutput out;
+  Run(config, duration, out);
   return out;
 }
 

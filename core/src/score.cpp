@@ -25,14 +25,44 @@ Published Of(const TelemetryRecord& r, Estimator e) {
 
 double RelativeError(double k, double k_true) { return std::abs(k / k_true - 1.0); }
 
-// Pointwise figures of one estimator over the samples `in` selects.
-StiffnessScore ScoreSamples(const std::vector<TelemetryRecord>& records, const std::vector<char>& in, Estimator est,
-                            const ScoreOptions& o) {
+// band[i]: the band of sample i when it is a contact sample, else kNoContact; `which` a
+// band or kAllContact.
+constexpr int kNoContact = -1;
+constexpr int kAllContact = -1;
+
+bool Selected(int band, int which) { return which == kAllContact ? band != kNoContact : band == which; }
+
+// The nearest-rank q-quantile and the median of `v`, reordering it (nth_element): the
+// values are those of a sorted copy, without the copy.
+double QuantileInPlace(std::vector<double>& v, double q) {
+  if (v.empty()) return kNaN;
+  // Nearest rank: the smallest value with at least q·N values at or below it.
+  const double rank = std::ceil(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size()));
+  const std::size_t k = rank < 1.0 ? 0 : static_cast<std::size_t>(rank) - 1;
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+double MedianInPlace(std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  if (v.size() % 2 == 1) return v[mid];
+  const double upper = v[mid];
+  return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + mid));
+}
+
+// Pointwise figures of one estimator over the samples `which` selects.
+StiffnessScore ScoreSamples(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
+                            Estimator est, const ScoreOptions& o, ScoreBuffers& buf) {
   StiffnessScore s;
-  std::vector<double> errors, ks;
+  std::vector<double>& errors = buf.values;
+  std::vector<double>& ks = buf.ks;
+  errors.clear();
+  ks.clear();
   long long wrong = 0;
   for (std::size_t i = 0; i < records.size(); ++i) {
-    if (!in[i]) continue;
+    if (!Selected(band[i], which)) continue;
     ++s.contact;
     const Published k = Of(records[i], est);
     if (!k.ok) continue;
@@ -44,10 +74,20 @@ StiffnessScore ScoreSamples(const std::vector<TelemetryRecord>& records, const s
   }
   s.coverage = s.contact > 0 ? static_cast<double>(s.identified) / s.contact : 0.0;
   s.wrong_share = s.identified > 0 ? static_cast<double>(wrong) / s.identified : 0.0;
-  s.k_err_p50 = Quantile(errors, 0.5);
-  s.k_err_p90 = Quantile(errors, 0.9);
-  s.k_median = Median(ks);
+  s.k_err_p50 = QuantileInPlace(errors, 0.5);
+  s.k_err_p90 = QuantileInPlace(errors, 0.9);
+  s.k_median = MedianInPlace(ks);
   return s;
+}
+
+// The median true stiffness over the samples `which` selects.
+double MedianTrue(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
+                  ScoreBuffers& buf) {
+  buf.values.clear();
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    if (Selected(band[i], which)) buf.values.push_back(records[i].k_true);
+  }
+  return MedianInPlace(buf.values);
 }
 
 // First contact until the published k stays within ±identify_error on every identified
@@ -70,10 +110,10 @@ double TimeToIdentify(const std::vector<TelemetryRecord>& records, Estimator est
   return std::numeric_limits<double>::infinity();
 }
 
-EstimatorScores ScoreAll(const std::vector<TelemetryRecord>& records, const std::vector<char>& in,
-                         const ScoreOptions& o) {
+EstimatorScores ScoreAll(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
+                         const ScoreOptions& o, ScoreBuffers& buf) {
   EstimatorScores out;
-  for (Estimator e : kEstimators) out[e] = ScoreSamples(records, in, e, o);
+  for (Estimator e : kEstimators) out[e] = ScoreSamples(records, band, which, e, o, buf);
   return out;
 }
 
@@ -95,27 +135,20 @@ StiffnessScore& EstimatorScores::operator[](Estimator e) {
   return e == Estimator::kSmnn ? smnn : e == Estimator::kRls ? rls : hc;
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  if (v.size() % 2 == 1) return v[mid];
-  const double upper = v[mid];
-  return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + mid));
-}
+double Median(std::vector<double> v) { return MedianInPlace(v); }
 
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return kNaN;
-  // Nearest rank: the smallest value with at least q·N values at or below it.
-  const double rank = std::ceil(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size()));
-  const std::size_t k = rank < 1.0 ? 0 : static_cast<std::size_t>(rank) - 1;
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
-}
+double Quantile(std::vector<double> v, double q) { return QuantileInPlace(v, q); }
 
 RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& band_spec, const ScoreOptions& o) {
+  ScoreBuffers buffers;
+  return ScoreRun(records, band_spec, o, buffers);
+}
+
+RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& band_spec, const ScoreOptions& o,
+                  ScoreBuffers& buffers) {
   RunScore score;
-  std::vector<char> contact(records.size(), 0);
+  std::vector<int>& band = buffers.band;
+  band.assign(records.size(), kNoContact);
   double first_contact = -1.0, contact_start = -1.0, p_max = 0.0;
   for (std::size_t i = 0; i < records.size(); ++i) {
     const TelemetryRecord& r = records[i];
@@ -127,7 +160,7 @@ RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& b
       contact_start = -1.0;
     }
     if (r.p > 0.0 && r.t >= o.settle_after) {
-      contact[i] = 1;
+      band[i] = 0;  // contact; its band below
       p_max = std::max(p_max, r.p);
       // Tracking: in settled contact only (after a re-contact's impact transient).
       if (r.t - contact_start >= o.contact_settle) {
@@ -139,31 +172,25 @@ RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& b
   score.first_contact = std::max(first_contact, 0.0);
 
   // Stiffness, pointwise, over all contact and per band.
-  score.k = ScoreAll(records, contact, o);
+  score.k = ScoreAll(records, band, kAllContact, o, buffers);
   for (Estimator e : kEstimators) score.k[e].t_identify_s = TimeToIdentify(records, e, score.first_contact, o);
-  std::vector<double> k_true;
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    if (contact[i]) k_true.push_back(records[i].k_true);
-  }
-  score.k_true = Median(k_true);
+  score.k_true = MedianTrue(records, band, kAllContact, buffers);
   std::vector<double> lower{0.0};
   if (band_spec.thirds) {
     lower = {0.0, p_max / 3.0, 2.0 * p_max / 3.0};
   } else {
     lower.insert(lower.end(), band_spec.edges.begin(), band_spec.edges.end());
   }
-  std::vector<std::vector<char>> in_band(lower.size(), std::vector<char>(records.size(), 0));
-  std::vector<std::vector<double>> band_true(lower.size());
   for (std::size_t i = 0; i < records.size(); ++i) {
-    if (!contact[i]) continue;
-    const auto b = static_cast<std::size_t>(std::lower_bound(lower.begin() + 1, lower.end(), records[i].p) -
-                                            lower.begin()) - 1;  // lower[b] < p ≤ lower[b + 1]
-    in_band[b][i] = 1;
-    band_true[b].push_back(records[i].k_true);
+    if (band[i] == kNoContact) continue;
+    band[i] = static_cast<int>(std::lower_bound(lower.begin() + 1, lower.end(), records[i].p) - lower.begin()) -
+              1;  // lower[b] < p ≤ lower[b + 1]
   }
   for (std::size_t b = 0; b < lower.size(); ++b) {
     const double hi = b + 1 < lower.size() ? lower[b + 1] : p_max;
-    score.bands.push_back({lower[b], hi, Median(band_true[b]), ScoreAll(records, in_band[b], o)});
+    const int which = static_cast<int>(b);
+    const double k_true = MedianTrue(records, band, which, buffers);
+    score.bands.push_back({lower[b], hi, k_true, ScoreAll(records, band, which, o, buffers)});
   }
 
   // Training residual: the last sample after first contact with |S| at or above the bound.

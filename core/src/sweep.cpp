@@ -255,14 +255,20 @@ const std::vector<std::string>& SweepFigureNames() {
   return names;
 }
 
-SweepRow RunSweepPoint(const SweepSpec& spec, long long point) {
+SweepRow RunSweepPoint(const SweepSpec& spec, long long point, SweepBuffers& buffers) {
   const ExperimentConfig config = LoadExperimentConfig(PointConfig(spec, point), spec.load);
-  const RunOutput run = Run(config, spec.duration);
-  RunScore score = ScoreRun(run.records);
+  RunOutput& run = buffers.run;
+  Run(config, spec.duration, run);
+  RunScore score = ScoreRun(run.records, {}, {}, buffers.score);
   score.nonfinite_events = run.nonfinite_events;
   std::optional<double> diverged_at;
   if (run.fault) diverged_at = static_cast<double>(run.records.size()) * config.sample_time;
   return {point, Figures(score, diverged_at)};
+}
+
+SweepRow RunSweepPoint(const SweepSpec& spec, long long point) {
+  SweepBuffers buffers;
+  return RunSweepPoint(spec, point, buffers);
 }
 
 std::vector<SweepRow> RunSweep(const SweepSpec& spec, PointRange range, int threads, const SweepProgress& progress,
@@ -271,8 +277,9 @@ std::vector<SweepRow> RunSweep(const SweepSpec& spec, PointRange range, int thre
   const auto cancelled = [cancel] { return cancel && cancel->load(); };
   std::vector<std::optional<SweepRow>> slots(static_cast<std::size_t>(std::max(total, 0LL)));
   if (threads <= 1 || total <= 1) {
+    SweepBuffers buffers;
     for (long long i = 0; i < total && !cancelled(); ++i) {
-      slots[static_cast<std::size_t>(i)] = RunSweepPoint(spec, range.begin + i);
+      slots[static_cast<std::size_t>(i)] = RunSweepPoint(spec, range.begin + i, buffers);
       if (progress) progress(i + 1, total);
     }
   } else {
@@ -284,9 +291,10 @@ std::vector<SweepRow> RunSweep(const SweepSpec& spec, PointRange range, int thre
     std::mutex mu;
     std::condition_variable wake;
     const auto work = [&] {
+      SweepBuffers buffers;  // this thread's, from point to point
       for (long long i; !failed && !cancelled() && (i = next++) < total;) {
         try {
-          slots[static_cast<std::size_t>(i)] = RunSweepPoint(spec, range.begin + i);
+          slots[static_cast<std::size_t>(i)] = RunSweepPoint(spec, range.begin + i, buffers);
         } catch (...) {
           std::lock_guard lock(mu);
           if (!error) error = std::current_exception();

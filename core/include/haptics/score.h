@@ -88,6 +88,16 @@ struct BandSpec {
 RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& bands = {},
                   const ScoreOptions& options = {});
 
+//! The storage ScoreRun works in (a band per sample, the values of one selection).
+struct ScoreBuffers {
+  std::vector<int> band;
+  std::vector<double> values, ks;
+};
+//! The same in `buffers`, whose storage is reused: who scores run after run (a sweep's
+//! thread) allocates and page-faults them in once.
+RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& bands, const ScoreOptions& options,
+                  ScoreBuffers& buffers);
+
 //! The median of `v` (mean of the two middle values for an even count), NaN when empty.
 double Median(std::vector<double> v);
 //! The q-quantile (0 ≤ q ≤ 1) of `v` by the nearest-rank rule, NaN when empty.

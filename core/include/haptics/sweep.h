@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "haptics/config.h"
+#include "haptics/report.h"
 #include "haptics/sweep_grid.h"
 
 namespace haptics {
@@ -74,6 +75,16 @@ const std::vector<std::string>& SweepFigureNames();
 
 //! Runs and scores one point (validated configurations only).
 SweepRow RunSweepPoint(const SweepSpec& spec, long long point);
+//! What a sweep's thread reuses from point to point: the run's records and the scorer's
+//! storage (10 MB for 5 s). Allocating them per point cost more than a third of the
+//! CPU time in page faults, the more so on two threads (their unmapping interrupts the
+//! other core to flush its TLB).
+struct SweepBuffers {
+  RunOutput run;
+  ScoreBuffers score;
+};
+//! The same in `buffers`.
+SweepRow RunSweepPoint(const SweepSpec& spec, long long point, SweepBuffers& buffers);
 
 //! Called with the points finished so far and the points to run.
 using SweepProgress = std::function<void(long long done, long long total)>;
