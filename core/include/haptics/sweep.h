@@ -76,9 +76,9 @@ const std::vector<std::string>& SweepFigureNames();
 //! Runs and scores one point (validated configurations only).
 SweepRow RunSweepPoint(const SweepSpec& spec, long long point);
 //! What a sweep's thread reuses from point to point: the run's records and the scorer's
-//! storage (10 MB for 5 s). Allocating them per point cost more than a third of the
-//! CPU time in page faults, the more so on two threads (their unmapping interrupts the
-//! other core to flush its TLB).
+//! storage (10 MB for 5 s). Allocated per point, they were faulted in again and again
+//! (the allocator hands large blocks back to the kernel): 17 % more CPU time per sweep on
+//! one thread, 33 % more on two, where the threads' faults and unmappings contend.
 struct SweepBuffers {
   RunOutput run;
   ScoreBuffers score;
