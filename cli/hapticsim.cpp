@@ -153,8 +153,10 @@ int Reproduce(const Args& args) {
   if (args.Has("figures")) {
     const auto tables = haptics::PaperFigureTables(report, records);
     const json effective = haptics::ToJson(haptics::LoadExperimentConfig(config));
-    hapticsim::WritePaperFigures(args.Get("figures"), haptics::PaperFiguresJson(effective, duration, epochs, report, tables),
-                                 tables);
+    hapticsim::WritePaperFigures(
+        args.Get("figures"),
+        haptics::PaperFiguresJson(effective, duration, epochs, report, tables, haptics::LawScoreboards(effective, duration)),
+        tables);
   }
   if (args.flags.count("json")) {
     std::cout << haptics::ToJson(report).dump() << "\n";

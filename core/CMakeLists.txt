@@ -8,8 +8,10 @@
 #                the grid, shard and cover logic is plain computation in haptics_sim).
 # haptics_core is both, for programs that want the whole core.
 set(HAPTICS_DEFAULT_CONFIG_FILE ${PROJECT_SOURCE_DIR}/config/default.json)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HAPTICS_DEFAULT_CONFIG_FILE})
+set(HAPTICS_PAPER_CONFIG_FILE ${PROJECT_SOURCE_DIR}/config/paper-exact.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HAPTICS_DEFAULT_CONFIG_FILE} ${HAPTICS_PAPER_CONFIG_FILE})
 file(READ ${HAPTICS_DEFAULT_CONFIG_FILE} HAPTICS_DEFAULT_CONFIG)
+file(READ ${HAPTICS_PAPER_CONFIG_FILE} HAPTICS_PAPER_CONFIG)
 configure_file(src/default_config.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp @ONLY)
 
 add_library(haptics_sim

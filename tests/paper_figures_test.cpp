@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <string>
 
@@ -180,7 +181,9 @@ TEST(PaperFigureTables, AShortReproductionsTablesMatchItsReport) {
   ASSERT_EQ(records.online.size(), 3u);
   EXPECT_EQ(records.online[0].size(), 10000u);  // 1 s at 0.1 ms
   const auto tables = PaperFigureTables(report, records);
-  const nlohmann::json j = PaperFiguresJson(DefaultConfigJson(), 1.0, 3, report, tables);
+  const nlohmann::json laws = {{"default", 1}};
+  const nlohmann::json j = PaperFiguresJson(DefaultConfigJson(), 1.0, 3, report, tables, laws);
+  EXPECT_EQ(j["laws"], laws);
   EXPECT_EQ(j["report"]["memorization"]["epochs"], 3);
   EXPECT_EQ(j["tables"]["fig5"]["columns"][0], "t");
   EXPECT_EQ(j["report"]["checks"].size(), PaperChecks(report).size());
@@ -194,6 +197,42 @@ TEST(PaperFigureTables, AShortReproductionsTablesMatchItsReport) {
   }
   ASSERT_EQ(curve.size(), report.memorization.materials[0].curve.size());
   EXPECT_EQ(curve.front(), report.memorization.materials[0].curve.front().k_curve);
+}
+
+// The scoreboard under both laws: with the default configuration, the default law's is
+// the reproduction's own and the paper's that of config/paper-exact.json (compiled in
+// as the file says); the baselines, passive, are the same under both.
+TEST(LawScoreboards, TheDefaultAndThePaperExactConfigurationsScoreboards) {
+  std::ifstream in(std::string(HAPTICS_SOURCE_DIR) + "/config/paper-exact.json");
+  EXPECT_EQ(PaperExactConfigJson(), nlohmann::json::parse(in));
+  const nlohmann::json effective = ToJson(LoadExperimentConfig(DefaultConfigJson()));
+  const nlohmann::json laws = LawScoreboards(effective, 1.0);
+  const auto materials = [](const ReproductionReport& r) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const RunScore& s : r.materials) out.push_back(ToJson(s));
+    return out;
+  };
+  EXPECT_EQ(laws["default"]["materials"].dump(), materials(ReproduceOnline(DefaultConfigJson(), 1.0)).dump());
+  EXPECT_EQ(laws["paper"]["materials"].dump(), materials(ReproduceOnline(PaperExactConfigJson(), 1.0)).dump());
+  EXPECT_EQ(laws["default"]["smnn"], effective["estimator"]["smnn"]);
+  EXPECT_EQ(laws["paper"]["smnn"]["metric"], "euclidean");
+  EXPECT_EQ(laws["paper"]["smnn"]["law_dt"], 1e-4);
+  ASSERT_EQ(laws["paper"]["materials"].size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    const nlohmann::json& d = laws["default"]["materials"][i];
+    const nlohmann::json& p = laws["paper"]["materials"][i];
+    EXPECT_EQ(d["name"], p["name"]);
+    EXPECT_NE(d["smnn"], p["smnn"]) << d["name"];
+    EXPECT_EQ(d["rls"], p["rls"]) << d["name"];
+    EXPECT_EQ(d["hc"], p["hc"]) << d["name"];
+  }
+  // A custom configuration keeps its other settings under each law.
+  nlohmann::json seeded = effective;
+  seeded["seed"] = 7;
+  nlohmann::json paper_seeded = PaperExactConfigJson();
+  paper_seeded["seed"] = 7;
+  EXPECT_EQ(LawScoreboards(seeded, 1.0)["paper"]["materials"].dump(),
+            materials(ReproduceOnline(paper_seeded, 1.0)).dump());
 }
 
 }  // namespace

@@ -186,33 +186,76 @@
       <details><summary>Full configuration (JSON)</summary><pre>${esc(JSON.stringify(c, null, 2))}</pre></details>
     </section>`;
   }
-  function scoreboard(report) {
-    const pct = (v) => (v === null || v === undefined || !Number.isFinite(v) ? '–' : `${(100 * v).toFixed(1)} %`);
-    const sec = (v) => (v === null || v === undefined || !Number.isFinite(v) ? '∞' : `${v.toFixed(2)} s`);
+  // The estimator scoreboard. With result.laws (LawScoreboards, report.h) it sets the
+  // SMNN under the default law beside the SMNN under the paper's exact law, in one table;
+  // an estimator whose figures are the same under both (the baselines: they only watch
+  // the loop) goes to a second table, once. Without result.laws: the run's own
+  // materials. Every cell carries its number (data-value) and what it is (data-key
+  // "laws/material/band/estimator.figure": laws "default+paper" for a shared cell, band
+  // "all" or the band's index).
+  const LAWS = [['default', 'default law'], ['paper', "paper's exact law"]];
+  const ESTIMATORS = [['smnn', 'SMNN'], ['rls', 'RLS (Kelvin-Voigt)'], ['hc', 'Hunt-Crossley']];
+  const figuresOf = (e) => ['k_err_p50', 'k_err_p90', 'coverage', 'wrong_share', ...(e === 'smnn' ? ['t_identify_s'] : [])];
+  const SUB = { k_err_p50: 'p50', k_err_p90: 'p90', coverage: 'coverage', wrong_share: 'wrong', t_identify_s: 't_id' };
+
+  // One table: a row per material and band, the column groups [{e, title, laws}] in order.
+  function scoreTable(groups, laws) {
+    const pct = (v) => (v === null || !Number.isFinite(v) ? '–' : `${(100 * v).toFixed(1)} %`);
+    const sec = (v) => (v === null || !Number.isFinite(v) ? '∞' : `${v.toFixed(2)} s`);
+    const materialsOf = Object.fromEntries(laws.map((l) => [l.id, l.materials]));
     let rows = '';
-    for (const m of report.materials) {
-      const parts = [{ name: m.name, band: 'all', k_true: m.k_true, e: m }];
-      if (m.bands.length > 1) for (const b of m.bands) parts.push({ name: '', band: `${(b.p_lo * 1e3).toFixed(3)}-${(b.p_hi * 1e3).toFixed(3)} mm`, k_true: b.k_true, e: b });
+    laws[0].materials.forEach((m, i) => {
+      const parts = [{ name: m.name, band: 'all', label: 'all', k_true: m.k_true, of: (mm) => mm }];
+      if (m.bands.length > 1) {
+        m.bands.forEach((b, j) => parts.push({ name: '', band: String(j), k_true: b.k_true, of: (mm) => mm.bands[j],
+          label: `${(b.p_lo * 1e3).toFixed(3)}-${(b.p_hi * 1e3).toFixed(3)} mm` }));
+      }
       for (const p of parts) {
-        rows += `<tr><th scope="row">${esc(p.name)}</th><td>${esc(p.band)}</td><td>${Number.isFinite(p.k_true) ? p.k_true.toFixed(0) : '–'}</td>`;
-        for (const e of ['smnn', 'rls', 'hc']) {
-          const s = p.e[e];
-          rows += `<td>${pct(s.k_err_p50)}</td><td>${pct(s.k_err_p90)}</td><td>${pct(s.coverage)}</td><td>${pct(s.wrong_share)}</td>`;
-          if (e === 'smnn') rows += `<td>${p.band === 'all' ? sec(s.t_identify_s) : ''}</td>`;
+        rows += `<tr><th scope="row">${esc(p.name)}</th><td>${esc(p.label)}</td><td>${Number.isFinite(p.k_true) ? p.k_true.toFixed(0) : '–'}</td>`;
+        for (const g of groups) {
+          const score = p.of(materialsOf[g.laws[0]][i])[g.e];
+          for (const f of figuresOf(g.e)) {
+            if (f === 't_identify_s' && p.band !== 'all') { rows += '<td></td>'; continue; }
+            const v = score[f] ?? null;
+            rows += `<td data-key="${esc(g.laws.join('+'))}/${esc(m.name)}/${p.band}/${g.e}.${f}" data-value="${v === null ? 'null' : esc(String(v))}">`
+              + `${f === 't_identify_s' ? sec(v) : pct(v)}</td>`;
+          }
         }
         rows += '</tr>';
       }
+    });
+    const head = groups.map((g) => `<th colspan="${figuresOf(g.e).length}" scope="colgroup"${g.law ? ` data-law="${g.law}"` : ''}>${esc(g.title)}</th>`).join('');
+    const sub = groups.map((g) => figuresOf(g.e).map((f) => `<th>${SUB[f]}</th>`).join('')).join('');
+    return `<div class="table-scroll"><table><thead><tr><th rowspan="2">material</th><th rowspan="2">band</th><th rowspan="2">k_true [N/m]</th>
+      ${head}</tr><tr>${sub}</tr></thead><tbody>${rows}</tbody></table></div>`;
+  }
+
+  function scoreboard(result) {
+    const own = result.config?.estimator?.smnn;
+    if (!result.laws) {
+      return `<section class="paper-scoreboard" id="scoreboard" aria-labelledby="h-score"><h2 id="h-score">Estimator scoreboard</h2>
+        ${scoreTable(ESTIMATORS.map(([e, title]) => ({ e, title, laws: ['run'] })), [{ id: 'run', materials: result.report.materials }])}</section>`;
     }
-    const head = (e, extra) => `<th colspan="${extra ? 5 : 4}" scope="colgroup">${e}</th>`;
-    const sub = (t) => `<th>p50</th><th>p90</th><th>coverage</th><th>wrong</th>${t ? '<th>t_id</th>' : ''}`;
+    const laws = LAWS.map(([id, name]) => ({ id, name, ...result.laws[id] }));
+    const key = (l, e) => JSON.stringify(l.materials.map((m) => [m[e], m.bands.map((b) => b[e])]));
+    const perLaw = [], shared = [];
+    for (const [e, title] of ESTIMATORS) {
+      if (laws.every((l) => key(l, e) === key(laws[0], e))) shared.push({ e, title, laws: laws.map((l) => l.id) });
+      else for (const l of laws) perLaw.push({ e, title: `${title}, ${l.name}`, laws: [l.id], law: l.id });
+    }
+    const ran = laws.find((l) => JSON.stringify(l.smnn) === JSON.stringify(own));
+    const list = laws.map((l) => `<li data-law="${l.id}"><b>${esc(l.name)}</b>: ${esc(lawOf({ estimator: { smnn: l.smnn } }))}${
+      l === ran ? ' — <i>the figures below ran with this law</i>' : ''}</li>`).join('');
     return `<section class="paper-scoreboard" id="scoreboard" aria-labelledby="h-score">
-      <h2 id="h-score">Estimator scoreboard</h2>
-      <p>Pointwise over contact (p &gt; 0, t ≥ 0.5 s): |k/k_true − 1| of each estimator's published stiffness on the samples it marks identified (score.h).</p>
-      <table><thead><tr><th rowspan="2">material</th><th rowspan="2">band</th><th rowspan="2">k_true [N/m]</th>
-        ${head('SMNN', true)}${head('RLS (Kelvin-Voigt)')}${head('Hunt-Crossley')}</tr>
-        <tr>${sub(true)}${sub()}${sub()}</tr></thead><tbody>${rows}</tbody></table>
+      <h2 id="h-score">Estimator scoreboard: the default law beside the paper's exact law</h2>
+      <p>Pointwise over contact (p &gt; 0, t ≥ 0.5 s): |k/k_true − 1| of each estimator's published stiffness on the samples it marks
+        identified (score.h). Both laws run ${esc(result.duration)} s per material from this configuration, its SMNN law replaced by each in turn.</p>
+      <ul class="laws">${list}</ul>${ran ? '' : '<p>The figures below ran with another law (see the configuration).</p>'}
+      ${perLaw.length ? scoreTable(perLaw, laws) : ''}
+      ${shared.length ? `<h3>${esc(shared.map((g) => g.title).join(' and '))}: the same under either law</h3>${scoreTable(shared, laws)}` : ''}
     </section>`;
   }
+
   function caption(fig, checks) {
     const items = checks.map((c) => {
       const mark = c.op ? (c.pass ? '<span class="mark pass" aria-label="pass">✔</span>' : '<span class="mark fail" aria-label="fail">✗</span>')
@@ -229,7 +272,7 @@
   //! figure with its caption and downloads. Returns {charts: {figureId: [uPlot, ...]}}.
   function render(root, result, uPlot, options = {}) {
     const checks = result.report.checks || [];
-    root.innerHTML = configSection(result) + scoreboard(result.report) +
+    root.innerHTML = configSection(result) + scoreboard(result) +
       FIGURES.map((f) => `<figure class="paper-figure" id="${f.id}" data-figure="${f.id}" aria-labelledby="${f.id}-title">
         <h2 id="${f.id}-title">${esc(f.title)}</h2>
         <div class="panels"></div>

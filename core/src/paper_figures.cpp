@@ -230,10 +230,12 @@ std::string ToCsv(const FigureTable& t) {
 }
 
 nlohmann::json PaperFiguresJson(const nlohmann::json& config, double duration, int epochs,
-                                const ReproductionReport& report, const std::vector<FigureTable>& tables) {
+                                const ReproductionReport& report, const std::vector<FigureTable>& tables,
+                                const nlohmann::json& laws) {
   nlohmann::json by_id = nlohmann::json::object();
   for (const FigureTable& t : tables) by_id[t.id] = ToJson(t);
-  return {{"config", config}, {"duration", duration}, {"epochs", epochs}, {"report", ToJson(report)}, {"tables", by_id}};
+  return {{"config", config}, {"duration", duration}, {"epochs", epochs}, {"report", ToJson(report)},
+          {"tables", by_id},  {"laws", laws}};
 }
 
 }  // namespace haptics

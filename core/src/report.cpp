@@ -32,9 +32,9 @@ RunOutput Run(const ExperimentConfig& config, double duration) {
   return out;
 }
 
-ReproductionReport Reproduce(const nlohmann::json& base, double duration,
-                             const std::function<void(const std::string&)>& progress, int epochs,
-                             ReproductionRecords* records) {
+ReproductionReport ReproduceOnline(const nlohmann::json& base, double duration,
+                                   const std::function<void(const std::string&)>& progress,
+                                   std::vector<std::vector<TelemetryRecord>>* online) {
   ReproductionReport report;
   struct Material {
     std::string name;
@@ -62,12 +62,32 @@ ReproductionReport Reproduce(const nlohmann::json& base, double duration,
     report.max_pos_err = std::max(report.max_pos_err, score.max_pos_err);
     report.max_force_err = std::max(report.max_force_err, score.max_force_err);
     report.materials.push_back(std::move(score));
-    if (records) records->online.push_back(std::move(run.records));
+    if (online) online->push_back(std::move(run.records));
   }
+  return report;
+}
+
+ReproductionReport Reproduce(const nlohmann::json& base, double duration,
+                             const std::function<void(const std::string&)>& progress, int epochs,
+                             ReproductionRecords* records) {
+  ReproductionReport report = ReproduceOnline(base, duration, progress, records ? &records->online : nullptr);
   if (progress) progress("memorization");
   report.memorization =
       ReproduceMemorization(base, kMemorizationNeurons, epochs, records ? &records->ramp : nullptr);
   return report;
+}
+
+nlohmann::json LawScoreboards(const nlohmann::json& config, double duration) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [name, file] : {std::pair{"default", &DefaultConfigJson()}, std::pair{"paper", &PaperExactConfigJson()}}) {
+    const nlohmann::json law = ToJson(LoadExperimentConfig(*file))["estimator"]["smnn"];
+    nlohmann::json j = config;
+    j["estimator"]["smnn"] = law;
+    nlohmann::json materials = nlohmann::json::array();
+    for (const RunScore& s : ReproduceOnline(j, duration).materials) materials.push_back(ToJson(s));
+    out[name] = {{"smnn", law}, {"materials", std::move(materials)}};
+  }
+  return out;
 }
 
 MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons, int epochs,

@@ -6,7 +6,8 @@
 //        the reproduction's 1000), "config": a configuration read as `hapticsim
 //        reproduce --config FILE` reads its file (default: config/default.json)}
 //   GET  /api/v1/jobs/{id}           state, progress, stage (handlers_jobs.cpp)
-//   GET  /api/v1/jobs/{id}/result    {config, duration, epochs, report, tables}
+//   GET  /api/v1/jobs/{id}/result    {config, duration, epochs, report, tables, laws}
+//        laws: the scoreboard under the default and the paper's SMNN law (LawScoreboards)
 #include <stdexcept>
 
 #include "haptics/config.h"
@@ -79,9 +80,12 @@ void AddReproduceRoutes(Router& router, const Services& s) {
                       },
                       req.epochs, &records);
                   if (context.cancelled()) return nullptr;
+                  context.Progress(0.97, {{"stage", "scoreboards"}});
+                  const json laws = LawScoreboards(req.config, req.duration);
+                  if (context.cancelled()) return nullptr;
                   context.Progress(0.99, {{"stage", "figures"}});
                   return PaperFiguresJson(req.config, req.duration, req.epochs, report,
-                                          PaperFigureTables(report, records));
+                                          PaperFigureTables(report, records), laws);
                 };
                 const json view = jobs.Submit(std::move(spec));
                 HttpResponse r = JsonResponse(view, 202);

@@ -42,7 +42,7 @@ if(NODE_EXECUTABLE AND TARGET haptic-server AND TARGET hapticsim)
   set_tests_properties(web_paper PROPERTIES TIMEOUT 200 LABELS web)
   add_test(NAME web_paper_report
            COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/paper_report.test.mjs $<TARGET_FILE:hapticsim>
-                   ${CMAKE_CURRENT_BINARY_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(web_paper_report PROPERTIES TIMEOUT 180 LABELS web)
 endif()

@@ -3,7 +3,9 @@
 // runs the reproduction as a server job (short: 1 s per material, 20 memorization
 // epochs), waits for it, and must draw every figure of the paper with data; each
 // caption's value must equal `hapticsim reproduce --json` of the same configuration,
-// which this test runs itself. Also: the job's progress, a bad input named, PNG and
+// which this test runs itself, and the scoreboard must set the default law beside the
+// paper's exact law, each equal to `reproduce --json` of config/default.json and
+// config/paper-exact.json. Also: the job's progress, a bad input named, PNG and
 // CSV downloads, cancel, the link from the dashboard, no request off the server. Screenshots: OUTDIR/paper-view/figN.png.
 //
 //   node tests/web/paper.test.mjs path/to/haptic-server path/to/hapticsim REPO_ROOT OUTDIR
@@ -12,7 +14,7 @@ import { mkdtempSync, mkdirSync, rmSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { isDeepStrictEqual } from 'node:util';
-import { checkPaperPage, runHapticsim } from './paper_common.mjs';
+import { checkPaperPage, checkScoreboards, runHapticsim } from './paper_common.mjs';
 
 const serverBin = resolve(process.argv[2] || 'build/server/haptic-server');
 const hapticsim = resolve(process.argv[3] || 'build/cli/hapticsim');
@@ -136,8 +138,13 @@ async function main() {
 
   const cli = JSON.parse(await runHapticsim(hapticsim, ['reproduce', '--duration', String(DURATION), '--epochs', String(EPOCHS),
     '--json', '--quiet']));
+  const cliPaper = JSON.parse(await runHapticsim(hapticsim, ['reproduce', '--config', join(root, 'config', 'paper-exact.json'),
+    '--duration', String(DURATION), '--epochs', String(EPOCHS), '--json', '--quiet']));
   const n = await checkPaperPage(page, cli, { check, shotPrefix: `${outDir}/`, duration: DURATION, epochs: EPOCHS });
   console.log(`  ${n} caption values compared with hapticsim reproduce --duration ${DURATION} --epochs ${EPOCHS} --json`);
+  // Both laws' scoreboards on this one page, from one job.
+  const s = await checkScoreboards(page, { default: cli, paper: cliPaper }, { check, ranWith: 'default', shot: `${outDir}/scoreboard.png` });
+  console.log(`  ${s} scoreboard figures compared with reproduce --json and reproduce --config config/paper-exact.json --json`);
 
   // Downloads: the PNG of a figure is a PNG; its CSV is the figure's table.
   const [png] = await Promise.all([page.waitForEvent('download'), page.click('#fig10 .dl-png')]);
@@ -169,11 +176,11 @@ async function main() {
   const smnn = await page.evaluate(() => window.__paper.result.config.estimator.smnn);
   check('a run with the paper\'s exact law states it', /paper's exact law/.test(lawShown) && smnn.metric === 'euclidean'
     && smnn.law_dt === 1e-4, lawShown);
-  const cliPaper = JSON.parse(await runHapticsim(hapticsim, ['reproduce', '--config', join(root, 'config', 'paper-exact.json'),
-    '--duration', String(DURATION), '--epochs', String(EPOCHS), '--json', '--quiet']));
   const m = await checkPaperPage(page, cliPaper, { check: (name, ok, d) => check(`paper's law: ${name}`, ok, d),
     shotPrefix: `${outDir}/paper-law-`, duration: DURATION, epochs: EPOCHS });
   console.log(`  ${m} caption values compared with hapticsim reproduce --config config/paper-exact.json`);
+  await checkScoreboards(page, { default: cli, paper: cliPaper },
+    { check, ranWith: 'paper', prefix: 'paper\'s law: ', shot: `${outDir}/paper-law-scoreboard.png` });
 
   // The one expected: the browser logs the 422 of the bad duration above.
   const unexpected = errors.filter((e) => !/status of 422/.test(e));

@@ -1,7 +1,9 @@
 // What the two Paper browser tests (paper.test.mjs: the dashboard's Paper view;
 // paper_report.test.mjs: the offline report.html) check on a page that drew a
 // reproduction with web/paper_figures.js: every figure of the paper drawn with data,
-// and every caption value equal to `hapticsim reproduce --json` of the same config.
+// every caption value equal to `hapticsim reproduce --json` of the same config, and
+// the scoreboard under both SMNN laws equal to `reproduce --json` of config/default.json
+// and of config/paper-exact.json.
 import { spawn } from 'node:child_process';
 
 // The figures the issue lists and their panels (Figs. 5-7 (a)-(c), Fig. 8 (a)-(b), ...).
@@ -99,16 +101,72 @@ export async function checkPaperPage(page, cli, { check, shotPrefix, duration, e
     duration: document.querySelector('[data-config="duration"]')?.textContent,
     epochs: document.querySelector('[data-config="epochs"]')?.textContent,
     law: document.querySelector('[data-config="law"]')?.textContent,
-    scoreRows: document.querySelectorAll('#scoreboard tbody tr').length,
+    scoreRows: [...document.querySelectorAll('#scoreboard table')].map((t) => t.querySelectorAll('tbody tr').length),
   }));
   check('the page states the config it ran with', stated.duration === String(duration) && stated.epochs === String(epochs)
     && /law/.test(stated.law), JSON.stringify(stated));
   const bands = cli.materials.reduce((n, m) => n + 1 + (m.bands.length > 1 ? m.bands.length : 0), 0);
-  check('estimator scoreboard: a row per material and band (SMNN, RLS, Hunt-Crossley)', stated.scoreRows === bands,
-    `${stated.scoreRows} rows, ${bands} expected`);
+  check('estimator scoreboard: a row per material and band in each table (SMNN, RLS, Hunt-Crossley)',
+    stated.scoreRows.length > 0 && stated.scoreRows.every((n) => n === bands), `${stated.scoreRows} rows, ${bands} expected`);
 
   for (const id of want) {
     await page.locator(`#${id}`).screenshot({ path: `${shotPrefix}${id}.png` });
   }
   return items.length;
+}
+
+// The scoreboard's figures per estimator, as `reproduce --json` names them.
+const SCORE_FIGURES = ['k_err_p50', 'k_err_p90', 'coverage', 'wrong_share'];
+const pct = (v) => (v === null || !Number.isFinite(v) ? '–' : `${(100 * v).toFixed(1)} %`);
+const sec = (v) => (v === null || !Number.isFinite(v) ? '∞' : `${v.toFixed(2)} s`);
+
+//! Checks the scoreboard under both laws (#scoreboard): `clis` = {default, paper}, the
+//! parsed `reproduce --json` of each law's configuration. Every cell's number and text
+//! must be that law's figure, every figure of both must be on the page (per material,
+//! per band, SMNN, RLS, Hunt-Crossley; t_identify_s of SMNN over all contact), the SMNN
+//! once per law; `ranWith` is the law the figures below ran with. Screenshot: `shot`.
+export async function checkScoreboards(page, clis, { check, ranWith, shot, prefix = '' }) {
+  const board = await page.evaluate(() => ({
+    cells: [...document.querySelectorAll('#scoreboard td[data-key]')]
+      .map((td) => ({ key: td.dataset.key, value: td.dataset.value, shown: td.textContent })),
+    heads: [...document.querySelectorAll('#scoreboard th[data-law]')].map((th) => `${th.dataset.law}:${th.textContent}`),
+    ran: [...document.querySelectorAll('#scoreboard li[data-law]')].filter((li) => /figures below ran with this law/.test(li.textContent))
+      .map((li) => li.dataset.law),
+  }));
+  const want = new Map();
+  for (const [law, cli] of Object.entries(clis)) {
+    for (const m of cli.materials) {
+      const parts = [['all', m], ...(m.bands.length > 1 ? m.bands.map((b, j) => [String(j), b]) : [])];
+      for (const [band, src] of parts) {
+        for (const e of ['smnn', 'rls', 'hc']) {
+          const figs = [...SCORE_FIGURES, ...(e === 'smnn' && band === 'all' ? ['t_identify_s'] : [])];
+          for (const f of figs) want.set(`${law}/${m.name}/${band}/${e}.${f}`, src[e][f] ?? null);
+        }
+      }
+    }
+  }
+  const seen = new Set(), bad = [];
+  for (const c of board.cells) {
+    const [laws, material, band, fig] = c.key.split('/');
+    const got = c.value === 'null' ? null : Number(c.value);
+    for (const law of laws.split('+')) {
+      const k = `${law}/${material}/${band}/${fig}`;
+      if (!want.has(k)) { bad.push(`${c.key}: no such figure in reproduce --json`); continue; }
+      const w = want.get(k), text = fig.endsWith('t_identify_s') ? sec(w) : pct(w);
+      if (got !== w || c.shown !== text) bad.push(`${k}: page ${c.value} "${c.shown}", reproduce --json ${w} "${text}"`);
+      seen.add(k);
+    }
+  }
+  const missing = [...want.keys()].filter((k) => !seen.has(k));
+  check(`${prefix}scoreboard: every figure of both laws equals reproduce --json of config/default.json and config/paper-exact.json`,
+    bad.length === 0 && missing.length === 0 && board.cells.length > 0,
+    `${seen.size}/${want.size} figures, ${board.cells.length} cells${bad.length ? `; ${bad.slice(0, 3).join('; ')}` : ''}`
+    + `${missing.length ? `; missing ${missing.slice(0, 3).join(' ')}` : ''}`);
+  const smnnHeads = board.heads.filter((h) => /SMNN/.test(h));
+  check(`${prefix}scoreboard: the SMNN under each law in its own columns, side by side`,
+    smnnHeads.length === 2 && smnnHeads[0].startsWith('default:') && smnnHeads[1].startsWith('paper:'), board.heads.join(' | '));
+  check(`${prefix}scoreboard: says the figures ran with the ${ranWith} law`, board.ran.length === 1 && board.ran[0] === ranWith,
+    board.ran.join(' '));
+  await page.locator('#scoreboard').screenshot({ path: shot });
+  return seen.size;
 }

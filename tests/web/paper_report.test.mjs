@@ -1,10 +1,11 @@
 // Browser test of the offline report: `hapticsim reproduce --figures DIR` writes
 // report.html, which must open from file:// in headless Chromium with every request
 // that is not file: blocked, and draw the same figures as the Paper view with caption
-// values equal to that run's `--json` output. The page is copied alone into an empty
+// values equal to that run's `--json` output, and the scoreboard under both SMNN laws
+// equal to `--json` of config/default.json and config/paper-exact.json. The page is copied alone into an empty
 // folder first, so that it cannot lean on any other file either.
 //
-//   node tests/web/paper_report.test.mjs path/to/hapticsim OUTDIR
+//   node tests/web/paper_report.test.mjs path/to/hapticsim OUTDIR [REPO_ROOT]
 //
 // A short reproduction (1 s per material, 20 memorization epochs): the comparison is
 // with --json of the same run. Screenshots: OUTDIR/paper-report/shot-figN.png.
@@ -12,10 +13,11 @@ import { copyFileSync, mkdtempSync, mkdirSync, rmSync, existsSync, readdirSync }
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { checkPaperPage, runHapticsim, EXPECTED_FIGURES } from './paper_common.mjs';
+import { checkPaperPage, checkScoreboards, runHapticsim, EXPECTED_FIGURES } from './paper_common.mjs';
 
 const hapticsim = resolve(process.argv[2] || 'build/cli/hapticsim');
 const outRoot = resolve(process.argv[3] || 'build');
+const root = resolve(process.argv[4] || '.');
 const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 const DURATION = 1, EPOCHS = 20;
 
@@ -62,6 +64,10 @@ async function main() {
   check('report.html opens from file:// and draws', true, url);
   const n = await checkPaperPage(page, cli, { check, shotPrefix: join(dir, 'shot-'), duration: DURATION, epochs: EPOCHS });
   console.log(`  ${n} caption values compared`);
+  const cliPaper = JSON.parse(await runHapticsim(hapticsim, ['reproduce', '--config', join(root, 'config', 'paper-exact.json'),
+    '--duration', String(DURATION), '--epochs', String(EPOCHS), '--json', '--quiet']));
+  const s = await checkScoreboards(page, { default: cli, paper: cliPaper }, { check, ranWith: 'default', shot: join(dir, 'shot-scoreboard.png') });
+  console.log(`  ${s} scoreboard figures compared`);
   check('no request left the file (all but file: blocked, none attempted)', blocked.length === 0, blocked.slice(0, 3).join(' '));
   check('no console errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 }

@@ -37,6 +37,9 @@ struct LoadOptions {
 
 //! config/default.json, compiled in: Table I, the default material and profile.
 const nlohmann::json& DefaultConfigJson();
+//! config/paper-exact.json, compiled in: the paper's exact SMNN law (Euclidean (7),
+//! law_dt = T), every other key left to the loader's defaults.
+const nlohmann::json& PaperExactConfigJson();
 
 //! Builds and validates an experiment configuration.
 ExperimentConfig LoadExperimentConfig(const nlohmann::json& j, const LoadOptions& options = {});

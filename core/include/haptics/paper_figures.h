@@ -59,8 +59,10 @@ nlohmann::json ToJson(const FigureTable& table);
 std::string ToCsv(const FigureTable& table);
 
 //! Everything a figure page needs: {"config", "duration", "epochs", "report" (the
-//! `reproduce --json` object), "tables": {id: table}}.
+//! `reproduce --json` object), "tables": {id: table}, "laws" (LawScoreboards of the
+//! same config and duration: the scoreboard under both SMNN laws)}.
 nlohmann::json PaperFiguresJson(const nlohmann::json& config, double duration, int epochs,
-                                const ReproductionReport& report, const std::vector<FigureTable>& tables);
+                                const ReproductionReport& report, const std::vector<FigureTable>& tables,
+                                const nlohmann::json& laws);
 
 }  // namespace haptics

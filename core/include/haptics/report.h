@@ -101,6 +101,21 @@ MemorizationReport ReproduceMemorization(const nlohmann::json& base, int neurons
 ReproductionReport Reproduce(const nlohmann::json& base, double duration,
                              const std::function<void(const std::string&)>& progress = {},
                              int epochs = kMemorizationEpochs, ReproductionRecords* records = nullptr);
+//! Its online half alone: the three materials run and scored (no memorization);
+//! `online`, when given, receives their records.
+ReproductionReport ReproduceOnline(const nlohmann::json& base, double duration,
+                                   const std::function<void(const std::string&)>& progress = {},
+                                   std::vector<std::vector<TelemetryRecord>>* online = nullptr);
+
+//! The estimator scoreboard of `config` under each SMNN law the Paper view compares:
+//! "default" (config/default.json's estimator.smnn, the identifying law) and "paper"
+//! (config/paper-exact.json's, the paper's exact law), each as the loader completes it,
+//! put in place of `config`'s estimator.smnn; then ReproduceOnline. {"default": {"smnn":
+//! law, "materials": [...]}, "paper": {...}}, the materials as ToJson(ReproductionReport)
+//! writes them. The two files differ in estimator.smnn only, so with either as `config`
+//! these are the materials of `hapticsim reproduce --json` and of `hapticsim reproduce
+//! --config config/paper-exact.json --json`.
+nlohmann::json LawScoreboards(const nlohmann::json& config, double duration);
 
 nlohmann::json ToJson(const StiffnessScore& score);
 nlohmann::json ToJson(const RunScore& score);
