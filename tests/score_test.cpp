@@ -102,6 +102,26 @@ TEST(ScoreRun, BandsScoreTheirOwnSamples) {
   EXPECT_DOUBLE_EQ(s.bands[1].p_lo, 2e-3);
 }
 
+// One band is all contact: its figures are the whole run's and those of the first band
+// of a split whose second band is empty (the general path); like every band, it has no
+// time to identify of its own.
+TEST(ScoreRun, OneBandIsAllContact) {
+  const auto records = Synthetic(1500, [](int i) { return 0.001 * (i % 300); }, [](int i) { return i % 4 != 0; });
+  const RunScore one = ScoreRun(records);
+  const RunScore split = ScoreRun(records, BandSpec{{1.0}, false});  // every p is below 1 m
+  ASSERT_EQ(one.bands.size(), 1u);
+  ASSERT_EQ(split.bands.size(), 2u);
+  EXPECT_EQ(split.bands[1].k.smnn.contact, 0);
+  for (Estimator e : kEstimators) {
+    EXPECT_EQ(ToJson(one.bands[0].k[e]).dump(), ToJson(split.bands[0].k[e]).dump()) << EstimatorName(e);
+    EXPECT_EQ(one.bands[0].k[e].t_identify_s, 0.0) << EstimatorName(e);
+  }
+  EXPECT_EQ(one.bands[0].k.smnn.k_err_p90, one.k.smnn.k_err_p90);
+  EXPECT_GT(one.k.smnn.t_identify_s, 0.0);
+  EXPECT_EQ(one.bands[0].k_true, one.k_true);
+  EXPECT_EQ(one.bands[0].p_hi, 1e-3);
+}
+
 // Buffers left by another, longer run (other bands, other errors) score a run exactly
 // as fresh ones do.
 TEST(ScoreRun, ReusedBuffersScoreLikeFreshOnes) {

@@ -1,7 +1,9 @@
 #include "haptics/score.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 namespace haptics {
@@ -52,69 +54,83 @@ double MedianInPlace(std::vector<double>& v) {
   return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + mid));
 }
 
-// Pointwise figures of one estimator over the samples `which` selects.
-StiffnessScore ScoreSamples(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
-                            Estimator est, const ScoreOptions& o, ScoreBuffers& buf) {
-  StiffnessScore s;
-  std::vector<double>& errors = buf.values;
-  std::vector<double>& ks = buf.ks;
-  errors.clear();
-  ks.clear();
-  long long wrong = 0;
+// Pointwise figures of every estimator over the samples `which` selects, in one pass
+// over the records (a sweep's records are tens of MB: each pass is a trip to memory).
+EstimatorScores ScoreAll(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
+                         const ScoreOptions& o, ScoreBuffers& buf) {
+  constexpr std::size_t kCount = std::size(kEstimators);
+  long long contact = 0;
+  std::array<long long, kCount> identified{}, wrong{};
+  for (std::size_t e = 0; e < kCount; ++e) {
+    buf.errors[e].clear();
+    buf.ks[e].clear();
+  }
   for (std::size_t i = 0; i < records.size(); ++i) {
     if (!Selected(band[i], which)) continue;
-    ++s.contact;
-    const Published k = Of(records[i], est);
-    if (!k.ok) continue;
-    ++s.identified;
-    const double e = RelativeError(k.k, records[i].k_true);
-    errors.push_back(e);
-    ks.push_back(k.k);
-    if (!(e <= o.wrong_error)) ++wrong;
+    ++contact;
+    for (std::size_t e = 0; e < kCount; ++e) {
+      const Published k = Of(records[i], kEstimators[e]);
+      if (!k.ok) continue;
+      ++identified[e];
+      const double err = RelativeError(k.k, records[i].k_true);
+      buf.errors[e].push_back(err);
+      buf.ks[e].push_back(k.k);
+      if (!(err <= o.wrong_error)) ++wrong[e];
+    }
   }
-  s.coverage = s.contact > 0 ? static_cast<double>(s.identified) / s.contact : 0.0;
-  s.wrong_share = s.identified > 0 ? static_cast<double>(wrong) / s.identified : 0.0;
-  s.k_err_p50 = QuantileInPlace(errors, 0.5);
-  s.k_err_p90 = QuantileInPlace(errors, 0.9);
-  s.k_median = MedianInPlace(ks);
-  return s;
+  EstimatorScores out;
+  for (std::size_t e = 0; e < kCount; ++e) {
+    StiffnessScore& s = out[kEstimators[e]];
+    s.contact = contact;
+    s.identified = identified[e];
+    s.coverage = contact > 0 ? static_cast<double>(identified[e]) / contact : 0.0;
+    s.wrong_share = identified[e] > 0 ? static_cast<double>(wrong[e]) / identified[e] : 0.0;
+    s.k_err_p50 = QuantileInPlace(buf.errors[e], 0.5);
+    s.k_err_p90 = QuantileInPlace(buf.errors[e], 0.9);
+    s.k_median = MedianInPlace(buf.ks[e]);
+  }
+  return out;
 }
 
 // The median true stiffness over the samples `which` selects.
 double MedianTrue(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
                   ScoreBuffers& buf) {
-  buf.values.clear();
+  buf.k_true.clear();
   for (std::size_t i = 0; i < records.size(); ++i) {
-    if (Selected(band[i], which)) buf.values.push_back(records[i].k_true);
+    if (Selected(band[i], which)) buf.k_true.push_back(records[i].k_true);
   }
-  return MedianInPlace(buf.values);
+  return MedianInPlace(buf.k_true);
 }
 
-// First contact until the published k stays within ±identify_error on every identified
-// contact sample (every sample with p > 0, from the first contact on).
-double TimeToIdentify(const std::vector<TelemetryRecord>& records, Estimator est, double first_contact,
-                      const ScoreOptions& o) {
-  std::size_t last_bad = 0;
-  bool any_bad = false;
+// For each estimator: first contact until the published k stays within ±identify_error
+// on every identified contact sample (every sample with p > 0, from the first contact
+// on). One pass finds each estimator's last sample outside the band.
+void SetTimesToIdentify(const std::vector<TelemetryRecord>& records, double first_contact, const ScoreOptions& o,
+                        EstimatorScores& scores) {
+  constexpr std::size_t kCount = std::size(kEstimators);
+  std::array<std::size_t, kCount> last_bad{};
+  std::array<bool, kCount> any_bad{};
   for (std::size_t i = 0; i < records.size(); ++i) {
     const TelemetryRecord& r = records[i];
-    const Published k = Of(r, est);
-    if (r.p > 0.0 && k.ok && !(RelativeError(k.k, r.k_true) <= o.identify_error)) {
-      last_bad = i;
-      any_bad = true;
+    if (!(r.p > 0.0)) continue;
+    for (std::size_t e = 0; e < kCount; ++e) {
+      const Published k = Of(r, kEstimators[e]);
+      if (k.ok && !(RelativeError(k.k, r.k_true) <= o.identify_error)) {
+        last_bad[e] = i;
+        any_bad[e] = true;
+      }
     }
   }
-  for (std::size_t i = any_bad ? last_bad + 1 : 0; i < records.size(); ++i) {
-    if (records[i].p > 0.0 && Of(records[i], est).ok) return records[i].t - first_contact;
+  for (std::size_t e = 0; e < kCount; ++e) {
+    double& t = scores[kEstimators[e]].t_identify_s;
+    t = std::numeric_limits<double>::infinity();
+    for (std::size_t i = any_bad[e] ? last_bad[e] + 1 : 0; i < records.size(); ++i) {
+      if (records[i].p > 0.0 && Of(records[i], kEstimators[e]).ok) {
+        t = records[i].t - first_contact;
+        break;
+      }
+    }
   }
-  return std::numeric_limits<double>::infinity();
-}
-
-EstimatorScores ScoreAll(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
-                         const ScoreOptions& o, ScoreBuffers& buf) {
-  EstimatorScores out;
-  for (Estimator e : kEstimators) out[e] = ScoreSamples(records, band, which, e, o, buf);
-  return out;
 }
 
 }  // namespace
@@ -172,8 +188,9 @@ RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& b
   score.first_contact = std::max(first_contact, 0.0);
 
   // Stiffness, pointwise, over all contact and per band.
-  score.k = ScoreAll(records, band, kAllContact, o, buffers);
-  for (Estimator e : kEstimators) score.k[e].t_identify_s = TimeToIdentify(records, e, score.first_contact, o);
+  const EstimatorScores all = ScoreAll(records, band, kAllContact, o, buffers);
+  score.k = all;
+  SetTimesToIdentify(records, score.first_contact, o, score.k);
   score.k_true = MedianTrue(records, band, kAllContact, buffers);
   std::vector<double> lower{0.0};
   if (band_spec.thirds) {
@@ -181,16 +198,20 @@ RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& b
   } else {
     lower.insert(lower.end(), band_spec.edges.begin(), band_spec.edges.end());
   }
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    if (band[i] == kNoContact) continue;
-    band[i] = static_cast<int>(std::lower_bound(lower.begin() + 1, lower.end(), records[i].p) - lower.begin()) -
-              1;  // lower[b] < p ≤ lower[b + 1]
-  }
-  for (std::size_t b = 0; b < lower.size(); ++b) {
-    const double hi = b + 1 < lower.size() ? lower[b + 1] : p_max;
-    const int which = static_cast<int>(b);
-    const double k_true = MedianTrue(records, band, which, buffers);
-    score.bands.push_back({lower[b], hi, k_true, ScoreAll(records, band, which, o, buffers)});
+  if (lower.size() == 1) {
+    score.bands.push_back({0.0, p_max, score.k_true, all});  // one band: all contact
+  } else {
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      if (band[i] == kNoContact) continue;
+      band[i] = static_cast<int>(std::lower_bound(lower.begin() + 1, lower.end(), records[i].p) - lower.begin()) -
+                1;  // lower[b] < p ≤ lower[b + 1]
+    }
+    for (std::size_t b = 0; b < lower.size(); ++b) {
+      const double hi = b + 1 < lower.size() ? lower[b + 1] : p_max;
+      const int which = static_cast<int>(b);
+      const double k_true = MedianTrue(records, band, which, buffers);
+      score.bands.push_back({lower[b], hi, k_true, ScoreAll(records, band, which, o, buffers)});
+    }
   }
 
   // Training residual: the last sample after first contact with |S| at or above the bound.

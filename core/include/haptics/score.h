@@ -16,6 +16,8 @@
 // are kept beside, named as such.
 #pragma once
 
+#include <array>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -88,10 +90,12 @@ struct BandSpec {
 RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& bands = {},
                   const ScoreOptions& options = {});
 
-//! The storage ScoreRun works in (a band per sample, the values of one selection).
+//! The storage ScoreRun works in: a band per sample, and per estimator (kEstimators'
+//! order) the errors and published k of one selection, and its true stiffness.
 struct ScoreBuffers {
   std::vector<int> band;
-  std::vector<double> values, ks;
+  std::array<std::vector<double>, std::size(kEstimators)> errors, ks;
+  std::vector<double> k_true;
 };
 //! The same in `buffers`, whose storage is reused: who scores run after run (a sweep's
 //! thread) allocates and page-faults them in once.

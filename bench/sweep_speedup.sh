@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The speed-up of `hapticsim sweep` on this machine (README, Sweeps): one grid a user
+# would run (10 seeds x gel, sponge, steel, 20 s each: 30 points) with --jobs 1 and
+# --jobs 2, interleaved run by run by hyperfine (Debian package hyperfine), then the
+# median wall time of each and their ratio, from this one run. The two outputs must be
+# the same file. The load average is printed before and after: on a shared machine
+# the ratio measures the scheduler's share as much as the pool.
+#
+#   bench/sweep_speedup.sh [path/to/hapticsim] [rounds, default 10] [duration, default 20]
+set -euo pipefail
+bin=$(realpath "${1:-build/cli/hapticsim}")
+rounds=${2:-10}
+duration=${3:-20}
+command -v hyperfine >/dev/null || { echo "sweep_speedup: needs hyperfine (apt-get install hyperfine)" >&2; exit 2; }
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
+# -L jobs first: hyperfine varies the first list fastest, so the runs alternate 1, 2, 1, 2, ...
+hyperfine -N --style none --runs 1 -L jobs 1,2 -L round "$(seq -s, 1 "$rounds")" --export-json "$out/runs.json" \
+  "$bin sweep --grid seed=1..10 --grid 'environment.name=[\"gel\",\"sponge\",\"steel\"]' --duration $duration --out $out/sweep-{jobs}.csv --quiet --jobs {jobs}"
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"
+cmp "$out/sweep-1.csv" "$out/sweep-2.csv" && echo "outputs of --jobs 1 and --jobs 2: identical"
+python3 - "$out/runs.json" "$duration" <<'PY'
+import json, statistics, sys
+runs = json.load(open(sys.argv[1]))["results"]
+times = {j: [r["times"][0] for r in runs if r["parameters"]["jobs"] == j] for j in ("1", "2")}
+med = {j: statistics.median(t) for j, t in times.items()}
+print(f"grid: seed=1..10 x environment.name=[gel,sponge,steel], --duration {sys.argv[2]} (30 points), {len(times['1'])} runs each, interleaved")
+print("| --jobs | median wall [s] | min | max |")
+print("|---|---|---|---|")
+for j in ("1", "2"):
+    print(f"| {j} | {med[j]:.3f} | {min(times[j]):.3f} | {max(times[j]):.3f} |")
+print(f"speed-up (ratio of medians): {med['1'] / med['2']:.2f}x")
+PY
