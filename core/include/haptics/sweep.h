@@ -76,9 +76,10 @@ const std::vector<std::string>& SweepFigureNames();
 //! Runs and scores one point (validated configurations only).
 SweepRow RunSweepPoint(const SweepSpec& spec, long long point);
 //! What a sweep's thread reuses from point to point: the run's records and the scorer's
-//! storage (10 MB for 5 s). Allocated per point, they were faulted in again and again
-//! (the allocator hands large blocks back to the kernel): 17 % more CPU time per sweep on
-//! one thread, 33 % more on two, where the threads' faults and unmappings contend.
+//! storage (37 MB for a 20 s point). Allocated per point, they were faulted in page by
+//! page every time (glibc gives blocks above its mmap threshold, at most 32 MB, back to
+//! the kernel when freed): 30 points of 20 s took 10.9 s of CPU and 553 000 page
+//! faults, against 2.5 s and 11 000 with the buffers reused (one thread, one run each).
 struct SweepBuffers {
   RunOutput run;
   ScoreBuffers score;
