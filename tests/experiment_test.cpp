@@ -130,9 +130,10 @@ TEST(Experiment, SetEnvironmentChangesTheTruth) {
 // network, as PATCH and "Load as environment" do): the estimator re-identifies by
 // itself: k_ok comes back after the next contact, and each material's pointwise figures
 // over its segment stay within bounds set above the measured figures (k_ok back after
-// 0.80 / 0.47 / 0.19 / 0.87 s; wrong share 4.8 / 47.7 / 3.0 / 1.1 %; coverage 76 / 63 /
-// 90 / 76 % for gel / steel / sponge / network). Steel misses the 0.5 s and
-// ±25 % targets: the network smooths its stiffness jump at 0.05 mm and claims it.
+// 0.10 / 0.41 / 0.21 / 0.60 s; wrong share 0.1 / 9.7 / 1.1 / 1.7 %; coverage 85 / 70 /
+// 91 / 70 % for gel / steel / sponge / network). The network misses the 0.5 s,
+// steel its 1 % wrong: the network smooths steel's stiffness jump at 0.05 mm and claims
+// it. (Before the origin check of a fast impact, steel's wrong share here was 46 %.)
 TEST(Experiment, ReIdentifiesAfterEachEnvironmentChange) {
   // The memorized network: a gel-like map learned offline from synthetic samples.
   Dataset data;
@@ -180,7 +181,7 @@ TEST(Experiment, ReIdentifiesAfterEachEnvironmentChange) {
                 100 * s.k.smnn.coverage, 100 * s.k.smnn.wrong_share);
     EXPECT_LE(t_ok - t_contact, 1.0) << seg.name;
     EXPECT_GE(s.k.smnn.coverage, 0.55) << seg.name;
-    EXPECT_LE(s.k.smnn.wrong_share, seg.env == segments[1].env ? 0.55 : 0.10) << seg.name;
+    EXPECT_LE(s.k.smnn.wrong_share, seg.env == segments[1].env ? 0.20 : 0.05) << seg.name;
   }
 }
 

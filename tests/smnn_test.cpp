@@ -444,6 +444,33 @@ TEST(SmnnIdentifying, PenetrationBeyondTheRangeRelatchesTheUnit) {
   EXPECT_DOUBLE_EQ(net.Evaluate(s, deep, 0.0).input(0), range / 2.0);
 }
 
+// A force above scale_force at or before the latched origin: the origin latched too
+// deep, so the network restarts and the origin waits for the next contact onset; a
+// force below scale_force there (the approach of a new press) keeps the latches.
+TEST(SmnnIdentifying, ForceBeforeTheOriginRestarts) {
+  const Smnn net(IdentifyingSmnnParams());
+  SmnnState s = Latched(net, 1.03e-3, 2e-4);
+  const double origin = s.origin;
+  for (int i = 0; i < 50; ++i) net.Learn(s, net.Evaluate(s, origin + 0.5 * s.scale, 0.0), 3.0);
+  const SmnnState before = s;
+  const double force = net.params().input.scale_force;
+  net.Learn(s, net.Evaluate(s, origin - 1e-5, 0.0), 0.5 * force);
+  EXPECT_EQ(s.restarts, before.restarts);
+  EXPECT_TRUE(s.origin_latched && s.scale_latched);
+  net.Learn(s, net.Evaluate(s, origin, 0.0), 1.5 * force);  // at the origin: no penetration
+  EXPECT_EQ(s.restarts, before.restarts + 1);
+  EXPECT_FALSE(s.origin_latched);
+  EXPECT_FALSE(s.scale_latched);
+  EXPECT_EQ(s.w2, net.Initial(7).w2);
+  // Still pressing: nothing latches until a release and a new onset.
+  net.Learn(s, net.Evaluate(s, origin - 2e-5, 0.0), 1.2 * force);
+  EXPECT_FALSE(s.origin_latched);
+  net.Learn(s, net.Evaluate(s, origin - 4e-5, 0.0), 0.0);
+  net.Learn(s, net.Evaluate(s, origin - 3e-5, 0.0), 2.0 * net.params().input.origin_force);
+  EXPECT_TRUE(s.origin_latched);
+  EXPECT_EQ(s.origin, origin - 3e-5);
+}
+
 // k_sd² = σ_S²·gᵀPg + (recent net Δk)²; gᵀPg equals the quadratic form computed
 // independently with Eigen from ∂τ/∂x by finite differences.
 TEST(SmnnIdentifying, StiffnessVarianceIsTheMetricQuadraticForm) {

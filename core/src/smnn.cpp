@@ -262,6 +262,13 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
       s.scale_latched = true;
       return true;
     }
+    if (s.scale_latched && target > in.scale_force && extent <= 0.0) {
+      // The force reached scale_force before the origin: the origin latched too deep (an
+      // impact fast enough for the force observer's lag to matter, e.g. the bounce right
+      // after a change of material). Start over from the next contact.
+      Restart(s);
+      return true;
+    }
     if (!s.scale_latched) {
       // The unit: scale_factor × the penetration at scale_force, or, for a press that
       // turns back before reaching it (a small force), peak_scale_factor × the deepest

@@ -22,6 +22,15 @@ if(NODE_EXECUTABLE AND TARGET haptic-server)
   set_tests_properties(web_effective_config PROPERTIES TIMEOUT 150 LABELS web)
 endif()
 
+# Re-identification through the dashboard: gel, then steel, sponge and the memorized
+# network applied to the running default experiment, scored on the k_nn the page shows.
+if(NODE_EXECUTABLE AND TARGET haptic-server)
+  add_test(NAME web_reidentify
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reidentify.test.mjs $<TARGET_FILE:haptic-server> ${PROJECT_SOURCE_DIR}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(web_reidentify PROPERTIES TIMEOUT 180 LABELS web)
+endif()
+
 # The sweeps page: a sweep job from the page, its table and chart against the job's
 # result, bad grids refused next to their field, cancel, ?job=ID.
 if(NODE_EXECUTABLE AND TARGET haptic-server)

@@ -86,7 +86,11 @@
 // a damped approach that reached scale_force early) leaves the range the hidden
 // neurons cover (with W1 in [−1, 1] they saturate a few units out, and ∂NNF/∂x → 0):
 // the unit re-latches so that the present penetration is range_max/2 units, and the
-// network restarts.
+// network restarts. A force above scale_force at or before the origin means the origin
+// latched too deep (the force observer lags a fast impact: after a change of material
+// the slave bounces off steel at 0.2 m/s and the origin landed 31 µm in, a third of
+// steel's whole range; every later press then sat below it): the network restarts and
+// the origin latches again on the next contact.
 //
 // Guards. XᵀX, T_HᵀT_H and T_HᵀPT_H are floored at 1e-12 (the paper divides by them;
 // with no bias input X = 0 is reachable). `weight_bound` > 0 projects each hidden row
