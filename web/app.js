@@ -221,6 +221,13 @@ function fillEstimator(est) {
 
 const modelIds = () => state.experiments.filter((e) => e.model).map((e) => e.id);
 
+// The material, operator and estimator controls are disabled until they show the
+// selected experiment's configuration: an edit made while another experiment's values
+// were still on screen would be overwritten when the new ones arrive (or, worse, sent).
+function setFormsReady(ready) {
+  for (const f of document.querySelectorAll('fieldset[data-forms]')) f.disabled = !ready;
+}
+
 async function refreshAll() {
   try {
     await refreshList();
@@ -229,6 +236,7 @@ async function refreshAll() {
       state.formsFor = state.id;
       fillForms(v);
     }
+    setFormsReady(state.formsFor === state.id);
   } catch (e) {
     $('err-exp').textContent = e.message;
   }
@@ -238,6 +246,7 @@ function switchTo(id) {
   state.id = id;
   localStorage.setItem('haptics.experiment', id);
   state.formsFor = null;
+  setFormsReady(false);
   state.job = null;
   charts.setCurve(null);
   $('mem-progress').value = 0;

@@ -142,6 +142,23 @@ try {
   await sleep(500);
   const after3 = (await rest('GET', '/experiments/partial')).body.config;
   check('an unedited operator form changes nothing', diff(after2, after3).length === 0, JSON.stringify(patches.at(-1)));
+
+  // Switching experiments: the configuration controls stay disabled until they show the
+  // new experiment's configuration (its view is held back here), so nothing edited in
+  // the meantime can be overwritten or sent for the wrong experiment.
+  let release;
+  const held = new Promise((r) => { release = r; });
+  await page.route((url) => url.pathname === '/api/v1/experiments/default', async (r) => { await held; await r.continue(); });
+  await page.selectOption('#exp-select', 'default');
+  await sleep(300);
+  const whileLoading = await page.evaluate(() => ['mat-type', 'btn-material', 'op-type', 'est-alpha', 'btn-estimator']
+    .map((id) => [id, document.getElementById(id).matches(':disabled')]));
+  check('while the new experiment\'s view loads, its forms are disabled', whileLoading.every(([, d]) => d),
+    whileLoading.map(([id, d]) => `${id} ${d ? 'disabled' : 'ENABLED'}`).join(', '));
+  release();
+  await page.waitForSelector('#mat-type:enabled');
+  const gel = await page.inputValue('#mat-type');
+  check('then enabled, showing that experiment\'s material', gel === 'preset:gel', `#mat-type ${gel}`);
   await finish(failed ? 1 : 0);
 } catch (e) {
   check('test ran to the end', false, e.stack || String(e));
