@@ -185,7 +185,7 @@ async function main() {
   await page.click('#btn-create');
   await page.waitForSelector('#st-state:has-text("web-steel")');
   // The forms fill from the new experiment's effective configuration once its view has
-  // loaded; a material picked before that is overwritten (seen once in CI as a timeout).
+  // loaded, and their controls are disabled until then (effective_config.test.mjs).
   await page.waitForFunction(() => window.__dashboard.state.formsFor === 'web-steel', null, { timeout: 10_000 });
   await page.selectOption('#mat-type', 'preset:steel');
   await page.click('#btn-material');
