@@ -6,21 +6,13 @@
 //
 // Debian's Chromium through playwright-core, the real server on an ephemeral loopback
 // port with its generated token. Bounded to 120 s; prints "N passed, N failed".
-import { spawn } from 'node:child_process';
-import { mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { Harness, sleep } from './harness.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(process.argv[3] || join(here, '..', '..'));
 const serverBin = resolve(process.argv[2] || join(root, 'build', 'server', 'haptic-server'));
-let passed = 0, failed = 0;
-const check = (name, ok, detail = '') => {
-  ok ? passed++ : failed++;
-  console.log(`${ok ? 'PASS' : 'FAIL'}  ${name}${detail ? ` — ${detail}` : ''}`);
-};
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 // Every leaf of a JSON value, as "a.b[0]" → value.
 const leaves = (v, p = '', out = {}) => {
   if (v && typeof v === 'object') for (const [k, x] of Object.entries(v)) leaves(x, Array.isArray(v) ? `${p}[${k}]` : p ? `${p}.${k}` : k, out);
@@ -32,38 +24,10 @@ const diff = (a, b) => {
   return [...new Set([...Object.keys(la), ...Object.keys(lb)])].filter((k) => la[k] !== lb[k]).sort();
 };
 
-const recDir = mkdtempSync(join(tmpdir(), 'haptics-eff-'));
-const userDir = mkdtempSync(join(tmpdir(), 'haptics-eff-chromium-'));
-let server, context;
-const watchdog = setTimeout(() => { console.log('FAIL  within 120 s'); finish(1); }, 120_000);
-async function finish(code) {
-  clearTimeout(watchdog);
-  try { await context?.close(); } catch { /* gone */ }
-  server?.kill('SIGKILL');
-  rmSync(recDir, { recursive: true, force: true });
-  rmSync(userDir, { recursive: true, force: true });
-  console.log(`\neffective config: ${passed} passed, ${failed} failed`);
-  process.exit(code);
-}
-
-const { base, token } = await new Promise((res, rej) => {
-  server = spawn(serverBin, ['--config', join(root, 'config', 'server.json'), '--port', '0', '--web-root', join(root, 'web'),
-    '--recording-dir', recDir, '--no-realtime'], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
-  let out = '';
-  server.stdout.on('data', (d) => {
-    out += d;
-    const m = out.match(/listening on (http:\/\/[^\s/]+)\//), k = out.match(/dashboard: \S+\?token=([0-9a-f]+)\n/);
-    if (m && k) res({ base: m[1], token: k[1] });
-  });
-  server.on('exit', (c) => rej(new Error(`server exited ${c}`)));
-});
-const rest = async (method, path, body) => {
-  const r = await fetch(`${base}/api/v1${path}`, {
-    method, headers: { Authorization: `Bearer ${token}`, ...(body ? { 'Content-Type': 'application/json' } : {}) },
-    body: body ? JSON.stringify(body) : undefined,
-  });
-  return { status: r.status, body: await r.json().catch(() => null) };
-};
+const h = await Harness.start({ name: 'effective config', root, server: serverBin, timeoutMs: 120_000 });
+const check = (...a) => h.check(...a);
+const rest = (...a) => h.rest(...a);
+const { base, token } = h;
 
 try {
   // A partial configuration: only a material and one estimator key.
@@ -77,14 +41,7 @@ try {
     eff.estimator.smnn.law_dt !== undefined && eff.environment.b !== undefined && eff.plant.mass === def.plant.mass,
     `law_dt ${eff.estimator.smnn.law_dt}, b ${eff.environment.b}, ${Object.keys(leaves(eff)).length} keys`);
 
-  const { chromium } = await import('playwright-core');
-  context = await chromium.launchPersistentContext(userDir, {
-    executablePath: process.env.CHROMIUM || '/usr/bin/chromium', headless: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking'],
-  });
-  await context.route((url) => !url.href.startsWith(base) && !url.href.startsWith(base.replace('http', 'ws')), (r) => r.abort());
-  const page = context.pages()[0] || await context.newPage();
-  page.setDefaultTimeout(10_000);
+  const page = await h.page();
   const patches = [];
   page.on('request', (r) => { if (r.method() === 'PATCH') patches.push(JSON.parse(r.postData())); });
   await page.goto(`${base}/?experiment=partial&token=${token}`, { waitUntil: 'load' });
@@ -159,8 +116,7 @@ try {
   await page.waitForSelector('#mat-type:enabled');
   const gel = await page.inputValue('#mat-type');
   check('then enabled, showing that experiment\'s material', gel === 'preset:gel', `#mat-type ${gel}`);
-  await finish(failed ? 1 : 0);
+  await h.finish();
 } catch (e) {
-  check('test ran to the end', false, e.stack || String(e));
-  await finish(1);
+  await h.finish(e);
 }

@@ -40,24 +40,45 @@ export class Harness {
   static async start({ name, root, server, timeoutMs, serverArgs = [] }) {
     const h = new Harness(name, root, timeoutMs);
     if (!existsSync(server)) throw new Error(`no server binary at ${server} (build haptic-server first)`);
+    if (!existsSync(join(root, 'web', 'vendor', 'uPlot.esm.js'))) {
+      throw new Error('web/vendor/uPlot.esm.js is missing: run scripts/install-deps.sh (npm ci)');
+    }
+    h.serverBin = server;
+    h.serverArgs = serverArgs;
     h.recDir = mkdtempSync(join(tmpdir(), `haptics-${name}-rec-`));
-    await new Promise((resolve, reject) => {
-      const args = ['--config', join(root, 'config', 'server.json'), '--bind', '127.0.0.1', '--port', '0',
-        '--web-root', join(root, 'web'), '--recording-dir', h.recDir, '--no-realtime', ...serverArgs];
-      const p = spawn(server, args, { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
-      h.server = p;
+    await h.startServer(0);
+    return h;
+  }
+
+  //! (Re)starts the server on `port` (0: an ephemeral one); sets `base` and `token` from
+  //! the "listening on" and dashboard lines it prints (the token as Jupyter prints it).
+  startServer(port) {
+    return new Promise((resolve, reject) => {
+      const args = ['--config', join(this.root, 'config', 'server.json'), '--bind', '127.0.0.1', '--port', String(port),
+        '--web-root', join(this.root, 'web'), '--recording-dir', this.recDir, '--no-realtime', ...this.serverArgs];
+      const p = spawn(this.serverBin, args, { cwd: this.root, stdio: ['ignore', 'pipe', 'pipe'] });
+      this.server = p;
       let out = '', err = '';
       const t = setTimeout(() => reject(new Error(`server did not print its URL in 20 s\n${out}\n${err}`)), 20_000);
       p.stdout.on('data', (d) => {
         out += d;
-        // The generated token comes in the dashboard URL the server prints (as Jupyter does).
         const m = out.match(/listening on (http:\/\/[^\s/]+)\//), k = out.match(/dashboard: \S+\?token=([0-9a-f]+)\n/);
-        if (m && k) { clearTimeout(t); h.base = m[1]; h.token = k[1]; resolve(); }
+        if (m && k) { clearTimeout(t); this.base = m[1]; this.token = k[1]; resolve(this.base); }
       });
       p.stderr.on('data', (d) => { err += d; if (err.length > 20000) err = err.slice(-10000); });
       p.on('exit', (code) => { clearTimeout(t); reject(new Error(`server exited with ${code}\n${err}`)); });
     });
-    return h;
+  }
+
+  //! Stops the server: SIGTERM, SIGKILL after 5 s.
+  stopServer() {
+    return new Promise((resolve) => {
+      const p = this.server;
+      if (!p || p.exitCode !== null) return resolve();
+      const t = setTimeout(() => p.kill('SIGKILL'), 5000);
+      p.once('exit', () => { clearTimeout(t); resolve(); });
+      p.kill('SIGTERM');
+    });
   }
 
   constructor(name, root, timeoutMs) {
@@ -66,6 +87,7 @@ export class Harness {
     this.passed = 0;
     this.failed = 0;
     this.t0 = Date.now();
+    this.onFinish = [];  //!< callbacks run by finish() before it closes the browser
     this.watchdog = setTimeout(async () => {
       this.check('whole test within time', false, `still running after ${timeoutMs / 1000} s`);
       await this.finish();
@@ -114,11 +136,14 @@ export class Harness {
     return page;
   }
 
-  //! Closes the browser and the server, removes the temporary directories, prints the
-  //! tally and exits (1 when any check failed).
+  //! Runs the onFinish callbacks, closes the browser and the server, removes the
+  //! temporary directories, prints the tally and exits (1 when any check failed).
   async finish(error) {
     clearTimeout(this.watchdog);
-    if (error) this.check('no exception', false, error.stack || String(error));
+    if (error) this.check('test ran to the end', false, error.stack || String(error));
+    for (const f of this.onFinish) {
+      try { await f(); } catch (e) { console.log(`(at finish: ${e.message})`); }
+    }
     try { await this.context?.close(); } catch { /* already gone */ }
     if (this.server && this.server.exitCode === null) this.server.kill('SIGKILL');
     for (const d of [this.userDir, this.recDir]) if (d) rmSync(d, { recursive: true, force: true });

@@ -8,98 +8,26 @@
 //
 // Screenshots go to artifacts/web/sweeps-*.png. Prints each check and a closing
 // "N passed, N failed" line; exits non-zero on any failure.
-import { spawn } from 'node:child_process';
-import { mkdtempSync, mkdirSync, rmSync, existsSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { Harness, waitFor } from './harness.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(process.argv[3] || join(here, '..', '..'));
 const serverBin = resolve(process.argv[2] || process.env.HAPTIC_SERVER || join(root, 'build', 'server', 'haptic-server'));
-const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 const artifacts = join(root, 'artifacts', 'web');
-const TOTAL_TIMEOUT_MS = 120_000;
 
-let passed = 0, failed = 0;
-const T0 = Date.now();
-function check(name, ok, detail = '') {
-  if (ok) passed++; else failed++;
-  const at = ((Date.now() - T0) / 1000).toFixed(1).padStart(5);
-  console.log(`${ok ? 'PASS' : 'FAIL'} ${at}s  ${name}${detail ? ` — ${detail}` : ''}`);
-  return ok;
-}
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-
-let server = null, context = null, userDir = null, recDir = null, token = '';
-async function cleanup() {
-  try { await context?.close(); } catch { /* already gone */ }
-  if (server && server.exitCode === null) server.kill('SIGKILL');
-  for (const d of [userDir, recDir]) if (d) rmSync(d, { recursive: true, force: true });
-}
-const watchdog = setTimeout(async () => {
-  check('whole test within time', false, `still running after ${TOTAL_TIMEOUT_MS / 1000} s`);
-  console.log(`\nweb_sweeps: ${passed} passed, ${failed} failed`);
-  await cleanup();
-  process.exit(1);
-}, TOTAL_TIMEOUT_MS);
-
-function startServer() {
-  return new Promise((resolveP, reject) => {
-    const args = ['--config', join(root, 'config', 'server.json'), '--bind', '127.0.0.1', '--port', '0',
-      '--web-root', join(root, 'web'), '--recording-dir', recDir, '--no-realtime'];
-    const p = spawn(serverBin, args, { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
-    server = p;
-    let out = '', err = '';
-    const t = setTimeout(() => reject(new Error(`server did not print its URL in 20 s\n${out}\n${err}`)), 20_000);
-    p.stdout.on('data', (d) => {
-      out += d;
-      const m = out.match(/listening on (http:\/\/[^\s/]+)\//), k = out.match(/dashboard: \S+\?token=([0-9a-f]+)\n/);
-      if (m && k) { clearTimeout(t); token = k[1]; resolveP(m[1]); }
-    });
-    p.stderr.on('data', (d) => { err += d; if (err.length > 20000) err = err.slice(-10000); });
-    p.on('exit', (code) => { clearTimeout(t); reject(new Error(`server exited with ${code}\n${err}`)); });
-  });
-}
-
-async function waitFor(fn, { timeout = 10_000, interval = 100, what = 'condition' } = {}) {
-  const t0 = Date.now();
-  let last;
-  while (Date.now() - t0 < timeout) {
-    last = await fn();
-    if (last) return last;
-    await sleep(interval);
-  }
-  throw new Error(`timed out after ${timeout} ms waiting for ${what}`);
-}
+const h = await Harness.start({ name: 'web_sweeps', root, server: serverBin, timeoutMs: 120_000 });
+const check = (...a) => h.check(...a);
+const rest = (...a) => h.rest(...a);
 
 async function main() {
-  if (!existsSync(serverBin)) throw new Error(`no server binary at ${serverBin} (build haptic-server first)`);
-  if (!existsSync(chromiumPath)) throw new Error(`no Chromium at ${chromiumPath}: run scripts/install-deps.sh`);
-  if (!existsSync(join(root, 'web', 'vendor', 'uPlot.esm.js'))) throw new Error('web/vendor/uPlot.esm.js is missing: run scripts/install-deps.sh');
-  const { chromium } = await import('playwright-core');
   mkdirSync(artifacts, { recursive: true });
-  userDir = mkdtempSync(join(tmpdir(), 'haptics-chromium-'));
-  recDir = mkdtempSync(join(tmpdir(), 'haptics-rec-'));
-  const base = await startServer();
-  const rest = async (method, path) => {
-    const r = await fetch(`${base}/api/v1${path}`, { method, headers: { Authorization: `Bearer ${token}` } });
-    return { status: r.status, body: await r.json() };
-  };
-
-  context = await chromium.launchPersistentContext(userDir, {
-    executablePath: chromiumPath,
-    headless: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-quic',
-      '--no-first-run', '--disable-component-update', '--disable-sync'],
-    viewport: { width: 1400, height: 1000 },
-  });
-  const page = context.pages()[0] || await context.newPage();
-  page.setDefaultTimeout(10_000);
-  const consoleErrors = [];
-  page.on('console', (m) => { if (m.type() === 'error' && !m.text().includes('Failed to load resource')) consoleErrors.push(m.text()); });
-  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.stack || e.message}`));
-  await context.route((url) => !url.href.startsWith(base), (r) => r.abort());
+  const { base, token } = h;
+  const page = await h.page();
+  // The refusals answer 4xx, which Chromium reports as failed resource loads: expected.
+  const consoleErrors = () => h.consoleErrors.filter((m) => !m.includes('Failed to load resource'));
   const shot = (name) => page.screenshot({ path: join(artifacts, name), fullPage: true, timeout: 30_000 });
   const text = (sel) => page.locator(sel).textContent();
 
@@ -196,15 +124,12 @@ async function main() {
   check('Cancel stops the sweep (DELETE)', view.state === 'cancelled' && view.done < 400
     && (await page.isDisabled('#sw-cancel')) && (await text('#sw-state')).includes('cancelled'), `after ${view.done} of 400 points`);
   await shot('sweeps-cancelled.png');
-  check('no console errors', consoleErrors.length === 0, consoleErrors.join(' | '));
+  check('no console errors', consoleErrors().length === 0, consoleErrors().join(' | '));
 }
 
 try {
   await main();
+  await h.finish();
 } catch (e) {
-  check('test ran to the end', false, e.stack || e.message);
+  await h.finish(e);
 }
-clearTimeout(watchdog);
-await cleanup();
-console.log(`\nweb_sweeps: ${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
