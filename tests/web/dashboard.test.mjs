@@ -7,128 +7,30 @@
 // Defaults: $HAPTIC_SERVER or build/server/haptic-server; the repo root is two levels
 // up. Screenshots go to artifacts/web/*.png. Prints each check, the measured figures,
 // and a closing "N passed, N failed" line; exits non-zero on any failure.
-import { spawn } from 'node:child_process';
-import { mkdtempSync, mkdirSync, readFileSync, rmSync, existsSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync, readFileSync } from 'node:fs';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { Harness, median, sleep, waitFor } from './harness.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(process.argv[3] || join(here, '..', '..'));
 const serverBin = resolve(process.argv[2] || process.env.HAPTIC_SERVER || join(root, 'build', 'server', 'haptic-server'));
-const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 const artifacts = join(root, 'artifacts', 'web');
-const TOTAL_TIMEOUT_MS = 170_000;
 
 const T0 = Date.now();
-let passed = 0, failed = 0;
-const results = [];
 const figures = {};
-function check(name, ok, detail = '') {
-  if (ok) passed++; else failed++;
-  results.push({ name, ok, detail });
-  const at = ((Date.now() - T0) / 1000).toFixed(1).padStart(5);
-  console.log(`${ok ? 'PASS' : 'FAIL'} ${at}s  ${name}${detail ? ` — ${detail}` : ''}`);
-  return ok;
-}
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-const median = (a) => { const s = [...a].sort((x, y) => x - y); return s.length ? s[Math.floor(s.length / 2)] : NaN; };
-
-let stopBeat = () => {};
-let server = null, context = null, userDir = null, recDir = null, token = '';
-async function cleanup() {
-  stopBeat();
-  try { await context?.close(); } catch { /* already gone */ }
-  if (server && server.exitCode === null) server.kill('SIGKILL');
-  for (const d of [userDir, recDir]) if (d) rmSync(d, { recursive: true, force: true });
-}
-const watchdog = setTimeout(async () => {
-  check('whole test within time', false, `still running after ${TOTAL_TIMEOUT_MS / 1000} s`);
-  console.log(`\nweb: ${passed} passed, ${failed} failed`);
-  await cleanup();
-  process.exit(1);
-}, TOTAL_TIMEOUT_MS);
-
-// Starts the server; resolves with its base URL from the "listening on" line.
-function startServer(port = 0) {
-  return new Promise((resolveP, reject) => {
-    const args = ['--config', join(root, 'config', 'server.json'), '--bind', '127.0.0.1', '--port', String(port),
-      '--web-root', join(root, 'web'), '--recording-dir', recDir, '--no-realtime'];
-    const p = spawn(serverBin, args, { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
-    server = p;
-    let out = '', err = '';
-    const t = setTimeout(() => reject(new Error(`server did not print its URL in 20 s\n${out}\n${err}`)), 20_000);
-    p.stdout.on('data', (d) => {
-      out += d;
-      // The generated token comes in the dashboard URL the server prints (as Jupyter does).
-      const m = out.match(/listening on (http:\/\/[^\s/]+)\//), k = out.match(/dashboard: \S+\?token=([0-9a-f]+)\n/);
-      if (m && k) { clearTimeout(t); token = k[1]; resolveP(m[1]); }
-    });
-    p.stderr.on('data', (d) => { err += d; if (err.length > 20000) err = err.slice(-10000); });
-    p.on('exit', (code) => { clearTimeout(t); reject(new Error(`server exited with ${code}\n${err}`)); });
-  });
-}
-function stopServer() {
-  return new Promise((r) => {
-    if (!server || server.exitCode !== null) return r();
-    const p = server;
-    const t = setTimeout(() => p.kill('SIGKILL'), 5000);
-    p.once('exit', () => { clearTimeout(t); r(); });
-    p.kill('SIGTERM');
-  });
-}
-
-async function waitFor(fn, { timeout = 10_000, interval = 100, what = 'condition' } = {}) {
-  const t0 = Date.now();
-  let last;
-  while (Date.now() - t0 < timeout) {
-    last = await fn();
-    if (last) return last;
-    await sleep(interval);
-  }
-  throw new Error(`timed out after ${timeout} ms waiting for ${what}`);
-}
+const h = await Harness.start({ name: 'web', root, server: serverBin, timeoutMs: 170_000 });
+const check = (...a) => h.check(...a);
 
 async function main() {
-  // --- Preconditions ---------------------------------------------------------
-  if (!existsSync(serverBin)) throw new Error(`no server binary at ${serverBin} (build haptic-server first)`);
-  if (!existsSync(chromiumPath)) throw new Error(`no Chromium at ${chromiumPath}: run scripts/install-deps.sh`);
-  if (!existsSync(join(root, 'web', 'vendor', 'uPlot.esm.js'))) throw new Error('web/vendor/uPlot.esm.js is missing: run scripts/install-deps.sh (npm ci)');
-  let chromium;
-  try { ({ chromium } = await import('playwright-core')); } catch (e) {
-    throw new Error(`playwright-core is not installed (run scripts/install-deps.sh): ${e.message}`);
-  }
   mkdirSync(artifacts, { recursive: true });
-  userDir = mkdtempSync(join(tmpdir(), 'haptics-chromium-'));
-  recDir = mkdtempSync(join(tmpdir(), 'haptics-rec-'));
-
-  const base = await startServer(0);
+  const { base, token } = h;
   const port = Number(new URL(base).port);
   console.log(`server: ${base} (${serverBin})`);
-  const rest = async (method, path, body) => {
-    const r = await fetch(`${base}/api/v1${path}`, {
-      method, headers: { Authorization: `Bearer ${token}`, ...(body ? { 'Content-Type': 'application/json' } : {}) },
-      body: body ? JSON.stringify(body) : undefined,
-    });
-    const type = r.headers.get('content-type') || '';
-    return { status: r.status, body: type.includes('json') ? await r.json() : await r.text() };
-  };
-
-  context = await chromium.launchPersistentContext(userDir, {
-    executablePath: chromiumPath,
-    headless: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-quic',
-      '--no-first-run', '--disable-component-update', '--disable-sync'],
-    viewport: { width: 1400, height: 1000 },
-    acceptDownloads: true,
-  });
-  const page = context.pages()[0] || await context.newPage();
-  page.setDefaultTimeout(10_000);
-  const consoleErrors = [];
-  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
-  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.stack || e.message}`));
-  // Route nothing off the machine: refuse any request that is not to our server.
-  await context.route((url) => !url.href.startsWith(base) && !url.href.startsWith(`ws://127.0.0.1:${port}`), (r) => r.abort());
+  const rest = (...a) => h.rest(...a);
+  const page = await h.page();
+  const context = h.context;
+  const consoleErrors = h.consoleErrors;
 
   // Heartbeat: how long the page's main thread takes to answer, all along the test.
   figures.maxStallMs = 0;
@@ -143,7 +45,7 @@ async function main() {
       await sleep(250);
     }
   })();
-  stopBeat = () => { beating = false; };
+  h.onFinish.push(() => { beating = false; });
   const dash = (expr) => page.evaluate(expr);
   // Full-page screenshots from the top (the sticky status bar stays where it belongs).
   const shot = async (name) => {
@@ -410,10 +312,10 @@ async function main() {
   await narrow.close();
 
   // --- 10. Reconnect after a server restart ------------------------------------------------
-  await stopServer();
+  await h.stopServer();
   await page.waitForSelector('#st-conn[data-state="reconnecting"]', { timeout: 10_000 });
   const tRestart = Date.now();
-  await startServer(port);
+  await h.startServer(port);
   await page.waitForSelector('#st-conn[data-state="open"]', { timeout: 15_000 });
   const rowsR = (await stats()).rows;
   await waitFor(async () => (await stats()).rows > rowsR + 200, { timeout: 10_000, what: 'telemetry after the restart' });
@@ -425,27 +327,29 @@ async function main() {
 }
 
 const started = Date.now();
+// On a failure: a screenshot and the page's state, for the report.
+h.onFinish.push(async () => {
+  if (!h.failed) return;
+  const page = h.context?.pages()[0];
+  if (!page) return;
+  await page.screenshot({ path: join(artifacts, 'failure.png'), fullPage: true, timeout: 5000 }).catch(() => {});
+  const st = await Promise.race([page.evaluate(() => window.__dashboard.stats()).catch((x) => String(x)), sleep(3000).then(() => 'page unresponsive')]);
+  console.log('page state at failure:', JSON.stringify(st));
+  const ranges = await Promise.race([page.evaluate(() => {
+    const d = window.__dashboard, o = {};
+    for (const c of d.ring.names) { const v = Array.from(d.ring.view(c)).filter(Number.isFinite); o[c] = [Math.min(...v), Math.max(...v)]; }
+    return o;
+  }).catch((x) => String(x)), sleep(3000).then(() => 'page unresponsive')]);
+  console.log('ring ranges at failure:', JSON.stringify(ranges));
+});
+h.onFinish.push(() => {
+  console.log(`\nfigures: ${JSON.stringify(figures)}`);
+  console.log(`screenshots: ${artifacts}/{steel,memorized,errors,narrow,reconnected}.png`);
+  console.log(`runtime ${((Date.now() - started) / 1000).toFixed(1)} s`);
+});
 try {
   await main();
+  await h.finish();
 } catch (e) {
-  check('test ran to the end', false, e.stack || String(e));
-  const page = context?.pages()[0];
-  if (page) {
-    await page.screenshot({ path: join(artifacts, 'failure.png'), fullPage: true, timeout: 5000 }).catch(() => {});
-    const st = await Promise.race([page.evaluate(() => window.__dashboard.stats()).catch((x) => String(x)), sleep(3000).then(() => 'page unresponsive')]);
-    console.log('page state at failure:', JSON.stringify(st));
-    const ranges = await Promise.race([page.evaluate(() => {
-      const d = window.__dashboard, o = {};
-      for (const c of d.ring.names) { const v = Array.from(d.ring.view(c)).filter(Number.isFinite); o[c] = [Math.min(...v), Math.max(...v)]; }
-      return o;
-    }).catch((x) => String(x)), sleep(3000).then(() => 'page unresponsive')]);
-    console.log('ring ranges at failure:', JSON.stringify(ranges));
-  }
+  await h.finish(e);
 }
-clearTimeout(watchdog);
-await cleanup();
-console.log(`\nfigures: ${JSON.stringify(figures)}`);
-console.log(`screenshots: ${artifacts}/{steel,memorized,errors,narrow,reconnected}.png`);
-console.log(`runtime ${((Date.now() - started) / 1000).toFixed(1)} s`);
-console.log(`web: ${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
