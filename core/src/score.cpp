@@ -61,9 +61,11 @@ EstimatorScores ScoreAll(const std::vector<TelemetryRecord>& records, const std:
   constexpr std::size_t kCount = std::size(kEstimators);
   long long contact = 0;
   std::array<long long, kCount> identified{}, wrong{};
-  for (std::size_t e = 0; e < kCount; ++e) {
+  for (std::size_t e = 0; e < kCount; ++e) {  // at most one value per sample: no growing
     buf.errors[e].clear();
     buf.ks[e].clear();
+    buf.errors[e].reserve(records.size());
+    buf.ks[e].reserve(records.size());
   }
   for (std::size_t i = 0; i < records.size(); ++i) {
     if (!Selected(band[i], which)) continue;
@@ -96,6 +98,7 @@ EstimatorScores ScoreAll(const std::vector<TelemetryRecord>& records, const std:
 double MedianTrue(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
                   ScoreBuffers& buf) {
   buf.k_true.clear();
+  buf.k_true.reserve(records.size());
   for (std::size_t i = 0; i < records.size(); ++i) {
     if (Selected(band[i], which)) buf.k_true.push_back(records[i].k_true);
   }
