@@ -65,12 +65,22 @@ class Backend final : public fg::Backend {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static Backend backend;
-  static fg::SessionState state;
+  static fg::SessionState state = [] {
+    fg::SessionState s;
+    s.subscription_changes = haptics::server::RateBudget(20);
+    return s;
+  }();
+  static std::int64_t now_ns = 0;
   if (size == 0) return 0;
-  // First byte: text or binary, and whether this client holds the token.
+  // First byte: text or binary, whether this client holds the token, and whether a
+  // second passes before this message (else a millisecond: the subscription budget).
   state.may_operate = (data[0] & 2) != 0;
+  now_ns += (data[0] & 4) != 0 ? 1'000'000'000 : 1'000'000;
   const std::string_view message(reinterpret_cast<const char*>(data) + 1, size - 1);
-  const fg::Reply reply = fg::HandleClientMessage(state, message, (data[0] & 1) != 0, backend);
-  if (!reply.close_reason.empty()) state = fg::SessionState{};
+  const fg::Reply reply = fg::HandleClientMessage(state, message, (data[0] & 1) != 0, backend, now_ns);
+  if (!reply.close_reason.empty()) {
+    state = fg::SessionState{};
+    state.subscription_changes = haptics::server::RateBudget(20);
+  }
   return 0;
 }

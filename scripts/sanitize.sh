@@ -1,14 +1,22 @@
 #!/usr/bin/env bash
-# Sanitizer runs of the tests, each in its own build directory:
-#   scripts/sanitize.sh asan   ASan + UBSan (build-asan/): the core unit tests and every
-#                              server test (unit, foxglove, API tests against an
-#                              instrumented haptic-server)
+# Sanitizer runs of the tests, each in its own build directory, with Debian's clang-14
+# (HAPTICS_SANITIZE_CXX overrides it):
+#   scripts/sanitize.sh asan   ASan + UBSan (build-asan/): the core and MCAP unit tests,
+#                              the CLI tests, and every server test (unit, Foxglove,
+#                              API tests against an instrumented haptic-server)
 #   scripts/sanitize.sh tsan   TSan (build-tsan/): the server tests (threads: I/O,
-#                              real-time loop, publisher, jobs)
-# Any report fails the run (halt_on_error); exit code 0 means clean.
+#                              real-time workers, publisher, jobs)
+# Left out of both: the load benchmark's short run and the fidelity suite (figures an
+# instrumented build cannot meet or takes minutes for), the fuzz replays (scripts/fuzz.sh
+# runs the harnesses under ASan + UBSan), the browser and npm interop tests (they
+# exercise the page and the npm clients).
+# Every sanitizer report of every process (tests and the servers they start) is written
+# to <build>/sanitizer-reports/; the run prints how many tests ran and passed and how
+# many reports there are. Exit code 0: every test passed and there is no report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-}
+cxx=${HAPTICS_SANITIZE_CXX:-clang++-14}
 launcher=()
 if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 server_targets=(server_tests foxglove_protocol_tests haptic-server)
@@ -17,9 +25,7 @@ case "$mode" in
     build=build-asan
     flags=address,undefined
     targets=(core_tests mcap_tests hapticsim "${server_targets[@]}")
-    select=(-E 'load_bench|fuzz|web|interop|NOT_BUILT')
-    export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1
-    export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    select=(-E 'load_bench|fidelity|fuzz|web|interop|NOT_BUILT')
     run=()
     ;;
   tsan)
@@ -27,7 +33,6 @@ case "$mode" in
     flags=thread
     targets=("${server_targets[@]}")
     select=(-L server -E 'load_bench|NOT_BUILT')
-    export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
     # TSan's shadow memory needs the classic address-space layout (no ASLR).
     run=(setarch "$(uname -m)" -R)
     ;;
@@ -36,10 +41,22 @@ case "$mode" in
     exit 2
     ;;
 esac
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAPTICS_SANITIZE="$flags" \
-  -DHAPTICS_BUILD_BENCHMARKS=OFF "${launcher[@]}" >/dev/null
+reports="$PWD/$build/sanitizer-reports"
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=1:log_path=$reports/asan"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:log_path=$reports/tsan"
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" \
+  -DHAPTICS_SANITIZE="$flags" -DHAPTICS_BUILD_BENCHMARKS=OFF "${launcher[@]}" >/dev/null
 cmake --build "$build" --parallel 2 --target "${targets[@]}"
-# The load benchmark's short run measures throughput, which an instrumented build cannot
-# meet, and the browser and interop tests exercise the web page and npm clients: the
-# rest runs.
-"${run[@]}" ctest --test-dir "$build" --output-on-failure --timeout 900 "${select[@]}"
+rm -rf "$reports"
+mkdir -p "$reports"
+status=0
+"${run[@]}" ctest --test-dir "$build" --output-on-failure --timeout 900 "${select[@]}" | tee "$build/sanitize.log" ||
+  status=1
+found=$(find "$reports" -type f | wc -l)
+for f in $(find "$reports" -type f | sort); do
+  echo "=== $f"
+  cat "$f"
+done
+echo "sanitize $mode: $(grep -E 'tests passed' "$build/sanitize.log" || echo 'no test summary'); sanitizer reports: $found"
+[ "$status" -eq 0 ] && [ "$found" -eq 0 ]

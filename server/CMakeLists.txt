@@ -20,6 +20,7 @@ add_library(haptics_server_lib STATIC
   src/jobs.cpp
   src/listener.cpp
   src/openapi.cpp
+  src/placement.cpp
   src/problem.cpp
   src/publisher.cpp
   src/recording.cpp
@@ -32,6 +33,7 @@ add_library(haptics_server_lib STATIC
   src/static_files.cpp
   src/status.cpp
   src/telemetry_frame.cpp
+  src/ws_common.cpp
   src/ws_protocol.cpp
   src/ws_session.cpp
 )
@@ -53,7 +55,8 @@ target_compile_options(haptic-load-bench PRIVATE ${HAPTICS_WARNINGS})
 
 # The Foxglove WebSocket protocol: messages, the client-message handler (no sockets, no
 # threads: unit tests and fuzzers link it alone) and the publisher's side (the hub).
-add_library(haptics_foxglove_protocol STATIC src/foxglove_protocol.cpp src/foxglove_hub.cpp)
+add_library(haptics_foxglove_protocol STATIC src/foxglove_protocol.cpp src/foxglove_messages.cpp
+            src/foxglove_parameters.cpp src/foxglove_hub.cpp)
 target_include_directories(haptics_foxglove_protocol PUBLIC src)
 target_link_libraries(haptics_foxglove_protocol PUBLIC haptics_core haptics_mcap)
 target_compile_options(haptics_foxglove_protocol PRIVATE ${HAPTICS_WARNINGS})

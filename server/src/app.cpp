@@ -128,6 +128,7 @@ bool App::Subscribe(const std::string& id, const std::shared_ptr<Subscriber>& su
   sub->queue_bytes = L.ws_queue_bytes;
   sub->frame_rows = L.ws_frame_rows;
   sub->rows_per_s = L.ws_rows_per_s;
+  sub->subscription_changes = RateBudget(L.ws_subscriptions_per_s);
   sub->next_frame_ns = MonotonicNs();
   if (!experiments_.Subscribe(id, sub)) return false;
   counters_.ws_clients += 1;
@@ -141,7 +142,7 @@ void App::Unsubscribe(const std::string& id, const Subscriber* sub) {
 
 std::string App::OnClientMessage(const std::string& id, Subscriber& sub, bool may_operate, std::string_view text) {
   const ws_protocol::Rates current{sub.sample_hz.load(), sub.frame_hz.load()};
-  const ws_protocol::Outcome o = ws_protocol::HandleClientMessage(text, may_operate, current);
+  const ws_protocol::Outcome o = ws_protocol::HandleClientMessage(text, may_operate, current, sub.subscription_changes, MonotonicNs());
   if (o.subscribe) {
     sub.sample_hz = o.subscribe->sample_hz;
     sub.frame_hz = o.subscribe->frame_hz;

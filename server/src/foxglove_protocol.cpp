@@ -1,34 +1,18 @@
+// The Foxglove client-message handler (foxglove_protocol.h): every message answered or
+// ignored, bad ones with a status error, nothing changed by a message that fails.
 #include "foxglove_protocol.h"
 
 #include <cmath>
 #include <limits>
 #include <set>
 
-#include "haptics/telemetry.h"
+#include "haptics/check.h"
 
 namespace haptics::server::foxglove {
 
 using nlohmann::json;
 
 namespace {
-
-constexpr const char* kCapabilities[] = {"clientPublish", "parameters", "parametersSubscribe", "time"};
-constexpr const char* kSections[] = {"environment", "operator", "estimator"};
-
-// The status channel's messages: the experiment's state and loop statistics, and this
-// client's drops (the server's status JSON, the same as the own stream's status frame).
-const char* kStatusSchema = R"schema({"$schema":"https://json-schema.org/draft/2020-12/schema",
-"title":"haptics.Status","type":"object","properties":{
-"experiment":{"type":"string"},
-"state":{"type":"string","description":"running, paused or fault"},
-"t":{"type":"number","description":"simulated time [s]"},
-"speed":{"type":"number","description":"simulated over wall time, as commanded [1]"},
-"stats":{"type":"object","description":"loop statistics: steps, overruns, sim_wall_ratio, ..."},
-"drops":{"type":"object","description":"this client's dropped messages"}}})schema";
-
-void PutLe(std::string& s, std::uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-}
 
 std::optional<std::uint32_t> AsU32(const json& v) {
   if (v.is_number_unsigned()) {
@@ -43,64 +27,6 @@ std::optional<std::uint32_t> AsU32(const json& v) {
   return std::nullopt;
 }
 
-std::string CapabilityList() {
-  std::string s;
-  for (const char* c : kCapabilities) s += (s.empty() ? "" : ", ") + std::string(c);
-  return s;
-}
-
-// "/experiments/{id}/{section}[.path]" → its parts; nullopt if it is not that shape.
-struct ParameterName {
-  std::string experiment, section;
-  std::vector<std::string> path;  //!< below the section
-};
-std::optional<ParameterName> ParseParameterName(const std::string& name) {
-  static const std::string prefix = "/experiments/";
-  if (name.rfind(prefix, 0) != 0) return std::nullopt;
-  const std::size_t slash = name.find('/', prefix.size());
-  if (slash == std::string::npos || slash == prefix.size()) return std::nullopt;
-  ParameterName p;
-  p.experiment = name.substr(prefix.size(), slash - prefix.size());
-  const std::string rest = name.substr(slash + 1);
-  std::size_t start = 0;
-  std::vector<std::string> parts;
-  while (true) {
-    const std::size_t dot = rest.find('.', start);
-    parts.push_back(rest.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
-    if (parts.back().empty()) return std::nullopt;
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  p.section = parts[0];
-  bool known = false;
-  for (const char* s : kSections) known = known || p.section == s;
-  if (!known) return std::nullopt;
-  p.path.assign(parts.begin() + 1, parts.end());
-  return p;
-}
-
-// The value at a parameter name (a leaf or a subtree), or null.
-json Lookup(const json& sections, const std::string& name) {
-  const auto p = ParseParameterName(name);
-  if (!p || !sections.is_object() || !sections.contains(p->experiment)) return nullptr;
-  const json* node = &sections[p->experiment];
-  if (!node->is_object() || !node->contains(p->section)) return nullptr;
-  node = &(*node)[p->section];
-  for (const std::string& key : p->path) {
-    if (!node->is_object() || !node->contains(key)) return nullptr;
-    node = &(*node)[key];
-  }
-  return *node;
-}
-
-void Flatten(const json& node, const std::string& name, std::map<std::string, json>& out) {
-  if (node.is_object() && !node.empty()) {
-    for (const auto& [k, v] : node.items()) Flatten(v, name + "." + k, out);
-  } else {
-    out[name] = node;
-  }
-}
-
 bool IsOperatorTopic(const std::string& topic, std::string& experiment) {
   static const std::string prefix = "/experiments/", suffix = "/operator";
   if (topic.size() <= prefix.size() + suffix.size() || topic.rfind(prefix, 0) != 0 ||
@@ -113,7 +39,7 @@ bool IsOperatorTopic(const std::string& topic, std::string& experiment) {
 
 class Handler {
  public:
-  Handler(SessionState& state, Backend& backend) : state_(state), backend_(backend) {}
+  Handler(SessionState& state, Backend& backend, std::int64_t now_ns) : state_(state), backend_(backend), now_ns_(now_ns) {}
 
   Reply Run(std::string_view message, bool binary) {
     if (binary) {
@@ -174,6 +100,12 @@ class Handler {
   }
 
   void Text(const std::string& op, const json& m) {
+    const bool changes_subscriptions = op == "subscribe" || op == "unsubscribe" || op == "subscribeParameterUpdates" ||
+                                       op == "unsubscribeParameterUpdates";
+    if (changes_subscriptions && !state_.subscription_changes.Take(now_ns_)) {
+      return Error(op + ": at most " + FormatNumber(state_.subscription_changes.per_s()) +
+                   " subscription changes per second (limits.ws_subscriptions_per_s); this one changed nothing");
+    }
     if (op == "subscribe") return Subscribe(m);
     if (op == "unsubscribe") return Unsubscribe(m);
     if (op == "advertise") return ClientAdvertise(m);
@@ -334,7 +266,7 @@ class Handler {
     if (names.empty()) return FlattenParameters(sections);
     std::map<std::string, json> values;
     for (const std::string& n : names) {
-      json v = Lookup(sections, n);
+      json v = ParameterAt(sections, n);
       if (v.is_null()) {
         if (unknown) unknown->push_back(n);
       } else {
@@ -440,119 +372,27 @@ class Handler {
       if (state_.parameter_subscriptions.size() >= state_.max_parameter_subscriptions) {
         return Error(op + ": at most " + std::to_string(state_.max_parameter_subscriptions) + " parameter subscriptions");
       }
-      state_.parameter_subscriptions[n] = Lookup(sections, n);
+      state_.parameter_subscriptions[n] = ParameterAt(sections, n);
     }
   }
 
   SessionState& state_;
   Backend& backend_;
+  const std::int64_t now_ns_;
   Reply reply_;
 };
 
 }  // namespace
 
-std::string ChannelTopic(const Channel& c) {
-  return "/experiments/" + c.experiment + (c.kind == Channel::Kind::kTelemetry ? "/telemetry" : "/status");
-}
-
-std::string ServerInfo(std::string_view name, std::string_view session_id, bool may_operate) {
-  json caps = json::array();
-  for (const char* c : kCapabilities) caps.push_back(c);
-  return json{{"op", "serverInfo"},
-              {"name", name},
-              {"capabilities", caps},
-              {"supportedEncodings", {"json"}},
-              {"metadata", {{"time", "simulated time of the experiments [ns]"}, {"mayOperate", may_operate ? "true" : "false"}}},
-              {"sessionId", session_id}}
-      .dump();
-}
-
-std::string Status(Level level, std::string_view message) {
-  return json{{"op", "status"}, {"level", static_cast<int>(level)}, {"message", message}}.dump();
-}
-
-std::string Advertise(const std::vector<Channel>& channels) {
-  static const std::string telemetry_schema = TelemetryJsonSchema();
-  json list = json::array();
-  for (const Channel& c : channels) {
-    const bool telemetry = c.kind == Channel::Kind::kTelemetry;
-    list.push_back({{"id", c.id},
-                    {"topic", ChannelTopic(c)},
-                    {"encoding", "json"},
-                    {"schemaName", telemetry ? "haptics.Telemetry" : "haptics.Status"},
-                    {"schema", telemetry ? telemetry_schema : std::string(kStatusSchema)},
-                    {"schemaEncoding", "jsonschema"}});
-  }
-  return json{{"op", "advertise"}, {"channels", list}}.dump();
-}
-
-std::string Unadvertise(const std::vector<std::uint32_t>& channel_ids) {
-  return json{{"op", "unadvertise"}, {"channelIds", channel_ids}}.dump();
-}
-
-std::string MessageData(std::uint32_t subscription_id, std::uint64_t log_time_ns, std::string_view payload) {
-  std::string s;
-  s.reserve(13 + payload.size());
-  s.push_back(0x01);
-  PutLe(s, subscription_id, 4);
-  PutLe(s, log_time_ns, 8);
-  s.append(payload);
-  return s;
-}
-
-std::string Time(std::uint64_t time_ns) {
-  std::string s;
-  s.push_back(0x02);
-  PutLe(s, time_ns, 8);
-  return s;
-}
-
-std::map<std::string, json> FlattenParameters(const json& sections) {
-  std::map<std::string, json> out;
-  if (!sections.is_object()) return out;
-  for (const auto& [id, e] : sections.items()) {
-    if (!e.is_object()) continue;
-    for (const char* s : kSections) {
-      if (e.contains(s)) Flatten(e[s], "/experiments/" + id + "/" + s, out);
-    }
-  }
-  return out;
-}
-
-std::string ParameterValues(const std::map<std::string, json>& values, const std::optional<std::string>& id) {
-  json list = json::array();
-  for (const auto& [name, value] : values) {
-    json p = {{"name", name}};
-    if (!value.is_null()) p["value"] = value;
-    if (value.is_number_float()) p["type"] = "float64";
-    list.push_back(std::move(p));
-  }
-  json m = {{"op", "parameterValues"}, {"parameters", list}};
-  if (id) m["id"] = *id;
-  return m.dump();
-}
-
-Reply HandleClientMessage(SessionState& state, std::string_view message, bool binary, Backend& backend) {
+Reply HandleClientMessage(SessionState& state, std::string_view message, bool binary, Backend& backend,
+                          std::int64_t now_ns) {
   try {
-    return Handler(state, backend).Run(message, binary);
+    return Handler(state, backend, now_ns).Run(message, binary);
   } catch (const std::exception& e) {  // a backend failure: report it, keep the connection
     Reply r;
     r.frames.push_back({Status(Level::kError, std::string("internal error: ") + e.what()), false});
     return r;
   }
-}
-
-std::optional<Frame> ParameterUpdates(SessionState& state, const json& sections) {
-  std::map<std::string, json> changed;
-  for (auto& [name, last] : state.parameter_subscriptions) {
-    json now = Lookup(sections, name);
-    if (now != last) {
-      changed[name] = now;
-      last = std::move(now);
-    }
-  }
-  if (changed.empty()) return std::nullopt;
-  return Frame{ParameterValues(changed, std::nullopt), false};
 }
 
 }  // namespace haptics::server::foxglove

@@ -30,10 +30,13 @@
 #include <string_view>
 #include <vector>
 
+#include "rate_budget.h"
+
 namespace haptics::server::foxglove {
 
 inline constexpr std::string_view kSubprotocol = "foxglove.websocket.v1";
 inline constexpr int kMaxProtocolErrors = 100;
+inline constexpr const char* kCapabilities[] = {"clientPublish", "parameters", "parametersSubscribe", "time"};
 inline constexpr double kMaxLiveForce = 1000.0;  //!< |f_h| bound of live operator input [N], as the own stream
 
 enum class Level { kInfo = 0, kWarning = 1, kError = 2 };
@@ -53,7 +56,8 @@ struct Frame {
   bool binary = false;
 };
 
-// Server → client messages.
+// Server → client messages (foxglove_messages.cpp).
+std::string CapabilityList();  //!< "clientPublish, parameters, …" for error messages
 std::string ServerInfo(std::string_view name, std::string_view session_id, bool may_operate);
 std::string Status(Level level, std::string_view message);
 std::string Advertise(const std::vector<Channel>& channels);
@@ -99,6 +103,9 @@ struct SessionState {
   std::map<std::uint32_t, std::string> client_channels;      //!< client channel id → experiment
   std::map<std::string, nlohmann::json> parameter_subscriptions;  //!< name → last value sent (null: none)
   int errors = 0;                    //!< status errors sent so far
+  //! subscribe, unsubscribe and (un)subscribeParameterUpdates messages it may send
+  //! (beyond: a status error, nothing changes); unlimited unless the session sets it.
+  RateBudget subscription_changes;
   // Bounds on what one client may hold.
   std::size_t max_subscriptions = 256, max_client_channels = 64, max_parameter_subscriptions = 4096;
 };
@@ -109,9 +116,22 @@ struct Reply {
   std::string close_reason;           //!< non-empty: close the connection with it
 };
 
-//! Handles one client WebSocket message (text or binary). Never throws.
-Reply HandleClientMessage(SessionState& state, std::string_view message, bool binary, Backend& backend);
+//! Handles one client WebSocket message (text or binary), received at `now_ns`
+//! (monotonic [ns], for the subscription budget). Never throws.
+Reply HandleClientMessage(SessionState& state, std::string_view message, bool binary, Backend& backend,
+                          std::int64_t now_ns);
 
+// Parameters (foxglove_parameters.cpp).
+
+//! "/experiments/{id}/{section}[.path]" split into its parts; nullopt if it is not that
+//! shape or the section is not environment, operator or estimator.
+struct ParameterName {
+  std::string experiment, section;
+  std::vector<std::string> path;  //!< below the section
+};
+std::optional<ParameterName> ParseParameterName(const std::string& name);
+//! The value at a parameter name in ParameterSections() (a leaf or a subtree), or null.
+nlohmann::json ParameterAt(const nlohmann::json& sections, const std::string& name);
 //! The flat parameter list of ParameterSections(): "/experiments/{id}/{section}.{path}" → value
 //! (objects are descended, anything else is a leaf).
 std::map<std::string, nlohmann::json> FlattenParameters(const nlohmann::json& sections);

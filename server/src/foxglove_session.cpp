@@ -10,7 +10,9 @@
 #include <set>
 
 #include "foxglove_backend.h"
+#include "haptics/check.h"
 #include "sessions.h"
+#include "ws_common.h"
 
 namespace haptics::server {
 
@@ -24,28 +26,24 @@ constexpr auto kParameterPoll = std::chrono::milliseconds(100);
 class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
  public:
   FoxgloveSession(tcp::socket&& socket, App& app, FoxgloveGrant grant, std::shared_ptr<void> slot)
-      : ws_(std::move(socket)), timer_(ws_.get_executor()), app_(app), backend_(app), grant_(std::move(grant)), slot_(std::move(slot)) {
+      : ws_(std::move(socket)),
+        timer_(ws_.get_executor()),
+        app_(app),
+        backend_(app),
+        grant_(std::move(grant)),
+        slot_(std::move(slot)),
+        use_(ws_.get_executor(), app.config().limits.ws_unused_timeout_s) {
     app_.counters().connections += 1;
+    const Limits& L = app_.config().limits;
     state_.may_operate = grant_.may_operate;
     state_.default_sample_hz = grant_.sample_hz;
-    state_.max_subscriptions = 2 * static_cast<std::size_t>(app_.config().limits.max_experiments);
+    state_.max_subscriptions = 2 * static_cast<std::size_t>(L.max_experiments);
+    state_.subscription_changes = RateBudget(L.ws_subscriptions_per_s);
   }
   ~FoxgloveSession() { app_.counters().connections -= 1; }
 
   void Run(http::request<http::string_body> req) {
-    const Limits& L = app_.config().limits;
-    websocket::stream_base::timeout t{};
-    t.handshake_timeout = std::chrono::seconds(10);
-    t.idle_timeout = Seconds(L.ws_idle_timeout_s);
-    t.keep_alive_pings = true;
-    ws_.set_option(t);
-    ws_.read_message_max(L.ws_message_bytes);
-    ws_.auto_fragment(false);
-    ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
-      res.set(http::field::server, "haptic-server");
-      res.set(http::field::sec_websocket_protocol, std::string(foxglove::kSubprotocol));
-    }));
-    beast::get_lowest_layer(ws_).expires_never();
+    ConfigureStream(ws_, app_.config().limits, foxglove::kSubprotocol);
     // Many small messages per batch: without TCP_NODELAY, Nagle and delayed ACKs add ~40 ms.
     beast::error_code ignored;
     beast::get_lowest_layer(ws_).socket().set_option(tcp::no_delay(true), ignored);
@@ -80,7 +78,10 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
     }
     queued_bytes_ += batch->bytes;
     queue_.push_back(std::move(batch));
-    if (queue_.size() == 1) DoWrite();
+    if (queue_.size() == 1) {
+      use_.Progress(false);
+      DoWrite();
+    }
   }
 
  private:
@@ -122,6 +123,22 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
     OnChannelsChanged();
     DoRead();
     PollParameters();
+    // Of use while it holds a subscription (channels or parameters) or a client channel,
+    // and reads what it gets.
+    use_.Start(
+        weak_from_this(),
+        [this] {
+          return !state_.subscriptions.empty() || !state_.parameter_subscriptions.empty() ||
+                 !state_.client_channels.empty();
+        },
+        [this](UseWatch::Unused why) {
+          if (why == UseWatch::Unused::kWantsNothing) {
+            return CloseWith("no subscription for " + FormatNumber(app_.config().limits.ws_unused_timeout_s) +
+                             " s (limits.ws_unused_timeout_s)");
+          }
+          closed_ = true;
+          beast::get_lowest_layer(ws_).close();  // no close frame: it would wait behind the write that never ends
+        });
   }
 
   // Advertises new channels, unadvertises gone ones, drops what referred to them.
@@ -177,7 +194,7 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
     if (ec) return Finish();
     const std::string message = beast::buffers_to_string(buffer_.data());
     buffer_.consume(buffer_.size());
-    foxglove::Reply reply = foxglove::HandleClientMessage(state_, message, !ws_.got_text(), backend_);
+    foxglove::Reply reply = foxglove::HandleClientMessage(state_, message, !ws_.got_text(), backend_, MonotonicNs());
     if (reply.subscriptions_changed) link_->SetSubscriptions(state_.subscriptions);
     SendControl(std::move(reply.frames));
     if (!reply.close_reason.empty()) return CloseWith(reply.close_reason);
@@ -208,10 +225,14 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
     if (ec) return Finish();
     const FoxgloveBatch& b = *queue_.front();
     if (b.frames[frame_].binary) link_->sent_messages += 1;
-    if (++frame_ < b.frames.size()) return DoWrite();
+    if (++frame_ < b.frames.size()) {
+      use_.Progress(false);
+      return DoWrite();
+    }
     frame_ = 0;
     queued_bytes_ -= b.bytes;
     queue_.pop_front();
+    use_.Progress(queue_.empty());
     if (!queue_.empty() && !closed_) return DoWrite();
     if (queue_.empty() && closing_ && !closed_) DoClose();
   }
@@ -219,6 +240,7 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
   void Finish() {
     closed_ = true;
     timer_.cancel();
+    use_.Stop();
     if (attached_) {
       attached_ = false;
       app_.foxglove().Detach(link_.get());
@@ -241,6 +263,7 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
   bool closed_ = false, closing_ = false, attached_ = false;
   std::string close_reason_;
   websocket::close_code close_code_ = websocket::close_code::policy_error;
+  UseWatch use_;
 };
 
 }  // namespace

@@ -56,6 +56,8 @@ ServerConfig LoadServerConfig(const json& j) {
     l.Integer("ws_frame_rows", L.ws_frame_rows, 1, 100000);
     l.Number("ws_rows_per_s", L.ws_rows_per_s, 1, 1e7);
     l.Number("ws_idle_timeout_s", L.ws_idle_timeout_s, 0.5, 3600);
+    l.Number("ws_unused_timeout_s", L.ws_unused_timeout_s, 0.5, 86400);
+    l.Number("ws_subscriptions_per_s", L.ws_subscriptions_per_s, 1, 1e6);
     l.Integer("max_jobs", L.max_jobs, 1, 64);
     l.Integer("kept_jobs", L.kept_jobs, 1, 100000);
     l.RejectUnknown();

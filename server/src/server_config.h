@@ -24,6 +24,10 @@ struct Limits {
   int ws_frame_rows = 1000;              //!< a telemetry frame is sent once it holds this many rows
   double ws_rows_per_s = 20000;          //!< telemetry rows per wall-clock second per client, at most
   double ws_idle_timeout_s = 30;         //!< WebSocket idle (ping unanswered) timeout [s]
+  //! A WebSocket that asks for nothing (a Foxglove client without a subscription) or
+  //! does not read what it asked for (no write completes) this long is closed [s].
+  double ws_unused_timeout_s = 60;
+  double ws_subscriptions_per_s = 20;    //!< subscription changes one WebSocket client may send per second
   int max_jobs = 2;                      //!< jobs (memorize, sweep) queued or running at once (worker threads)
   int kept_jobs = 64;                    //!< finished jobs kept for GET /jobs/{id}
 };

@@ -12,6 +12,7 @@
 #include <memory>
 #include <string>
 
+#include "rate_budget.h"
 #include "telemetry_frame.h"
 
 namespace haptics::server {
@@ -29,6 +30,7 @@ struct Subscriber {
   std::size_t queue_bytes = 4 << 20;  //!< bytes queued in the session
   int frame_rows = 1000;              //!< a frame is sent once it holds this many rows
   double rows_per_s = 20000;          //!< rows per wall-clock second, at most
+  RateBudget subscription_changes;    //!< subscribe messages it may send (I/O thread only)
 
   // Frames handed over but not yet queued by the session.
   std::atomic<int> transit_frames{0};

@@ -14,7 +14,8 @@ std::string ErrorFrame(int status, std::string_view detail, std::string_view fie
       -1, ' ', false, json::error_handler_t::replace);
 }
 
-Outcome HandleClientMessage(std::string_view text, bool may_operate, const Rates& current) {
+Outcome HandleClientMessage(std::string_view text, bool may_operate, const Rates& current, RateBudget& changes,
+                            std::int64_t now_ns) {
   Outcome out;
   try {
     const json m = ParseJson(text, "(message)");
@@ -36,6 +37,13 @@ Outcome HandleClientMessage(std::string_view text, bool may_operate, const Rates
       r.Number("sample_hz", next.sample_hz, kMinSampleHz, kMaxSampleHz);
       r.Number("frame_hz", next.frame_hz, kMinFrameHz, kMaxFrameHz);
       r.RejectUnknown();
+      if (!changes.Take(now_ns)) {
+        out.reply = ErrorFrame(429,
+                               "at most " + FormatNumber(changes.per_s()) +
+                                   " subscriptions per second (limits.ws_subscriptions_per_s); this one changed nothing",
+                               "type");
+        return out;
+      }
       out.subscribe = next;
       out.reply = json{{"type", "subscribed"}, {"sample_hz", next.sample_hz}, {"frame_hz", next.frame_hz}}.dump();
     } else {

@@ -15,14 +15,17 @@
 //   {"type":"error","status","detail","field"}
 // Client → server:
 //   {"type":"subscribe","sample_hz":1000,"frame_hz":30}   rows per simulated second, frames per wall second
+//                                                         (at most limits.ws_subscriptions_per_s a second; beyond, 429)
 //   {"type":"operator","f_h":2.5}                           live force [N]; needs the token
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
 
 #include "http_message.h"
+#include "rate_budget.h"
 #include "router.h"
 #include "telemetry_frame.h"
 
@@ -46,8 +49,11 @@ struct Outcome {
   std::optional<double> live_force;  //!< operator input to apply [N]
 };
 
-//! Parses and validates one text message. Never throws.
-Outcome HandleClientMessage(std::string_view text, bool may_operate, const Rates& current);
+//! Parses and validates one text message, received at `now_ns` (monotonic [ns]). A
+//! subscription beyond the `changes` budget is refused (429) and changes nothing.
+//! Never throws.
+Outcome HandleClientMessage(std::string_view text, bool may_operate, const Rates& current, RateBudget& changes,
+                            std::int64_t now_ns);
 
 //! An error frame.
 std::string ErrorFrame(int status, std::string_view detail, std::string_view field);

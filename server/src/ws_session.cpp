@@ -6,6 +6,7 @@
 #include <deque>
 
 #include "sessions.h"
+#include "ws_common.h"
 
 namespace haptics::server {
 
@@ -17,23 +18,17 @@ namespace {
 class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
  public:
   WebsocketSession(tcp::socket&& socket, App& app, ws_protocol::Grant grant, std::shared_ptr<void> slot)
-      : ws_(std::move(socket)), app_(app), grant_(std::move(grant)), slot_(std::move(slot)) {
+      : ws_(std::move(socket)),
+        app_(app),
+        grant_(std::move(grant)),
+        slot_(std::move(slot)),
+        use_(ws_.get_executor(), app.config().limits.ws_unused_timeout_s) {
     app_.counters().connections += 1;
   }
   ~WebsocketSession() { app_.counters().connections -= 1; }
 
   void Run(http::request<http::string_body> req) {
-    const Limits& L = app_.config().limits;
-    websocket::stream_base::timeout t{};
-    t.handshake_timeout = std::chrono::seconds(10);
-    t.idle_timeout = Seconds(L.ws_idle_timeout_s);
-    t.keep_alive_pings = true;
-    ws_.set_option(t);
-    ws_.read_message_max(L.ws_message_bytes);
-    ws_.auto_fragment(false);  // one frame per message; permessage-deflate stays off (default)
-    ws_.set_option(websocket::stream_base::decorator(
-        [](websocket::response_type& res) { res.set(http::field::server, "haptic-server"); }));
-    beast::get_lowest_layer(ws_).expires_never();
+    ConfigureStream(ws_, app_.config().limits, "");
     ws_.async_accept(req, beast::bind_front_handler(&WebsocketSession::OnAccept, shared_from_this()));
   }
 
@@ -64,7 +59,10 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
     }
     queued_bytes_ += frame->size();
     queue_.push_back({std::move(frame), telemetry, rows});
-    if (queue_.size() == 1) DoWrite();
+    if (queue_.size() == 1) {
+      use_.Progress(false);
+      DoWrite();
+    }
   }
 
   void Close() {
@@ -101,6 +99,13 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
       return;
     }
     subscribed_ = true;
+    // Subscribed from the start: the client is of use as long as it reads its frames.
+    use_.Start(
+        weak_from_this(), [] { return true; },
+        [this](UseWatch::Unused) {
+          closed_ = true;
+          beast::get_lowest_layer(ws_).close();  // no close frame: it would wait behind the write that never ends
+        });
     Send(std::make_shared<const std::string>(HelloFrame(grant_.experiment, grant_.format)), false, 0, false);
     DoRead();
   }
@@ -128,11 +133,13 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
     sub_->sent_frames += 1;
     queued_bytes_ -= queue_.front().frame->size();
     queue_.pop_front();
+    use_.Progress(queue_.empty());
     if (!queue_.empty() && !closed_) DoWrite();
   }
 
   void Finish() {
     closed_ = true;
+    use_.Stop();
     if (subscribed_) {
       subscribed_ = false;
       app_.Unsubscribe(grant_.experiment, sub_.get());
@@ -148,6 +155,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   std::deque<Item> queue_;
   std::size_t queued_bytes_ = 0;
   bool closed_ = false, subscribed_ = false;
+  UseWatch use_;
 };
 
 }  // namespace

@@ -66,7 +66,7 @@ class FakeBackend : public Backend {
   int patches = 0;
 };
 
-Reply Text(SessionState& s, FakeBackend& b, const json& m) { return HandleClientMessage(s, m.dump(), false, b); }
+Reply Text(SessionState& s, FakeBackend& b, const json& m) { return HandleClientMessage(s, m.dump(), false, b, 0); }
 
 // The one status error of a reply, or "" if the reply is not exactly that.
 std::string OnlyError(const Reply& r) {
@@ -146,6 +146,34 @@ TEST(FoxgloveProtocol, SubscribeAndUnsubscribe) {
   EXPECT_NE(OnlyError(Text(s, b, {{"op", "unsubscribe"}, {"subscriptionIds", {0}}})).find("unknown subscription 0"), std::string::npos);
 }
 
+TEST(FoxgloveProtocol, SubscriptionChangesBeyondTheBudgetAreRefusedAndChangeNothing) {
+  FakeBackend b;
+  SessionState s;
+  s.subscription_changes = haptics::server::RateBudget(4);  // 4 per second, a burst of 4
+  const json sub = {{"op", "subscribe"}, {"subscriptions", {{{"id", 1}, {"channelId", 1}}}}};
+  const json unsub = {{"op", "unsubscribe"}, {"subscriptionIds", {1}}};
+  const auto at = [&](const json& m, std::int64_t now_ns) { return HandleClientMessage(s, m.dump(), false, b, now_ns); };
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_TRUE(at(sub, 0).subscriptions_changed);
+    EXPECT_TRUE(at(unsub, 0).subscriptions_changed);
+  }
+  const Reply refused = at(sub, 0);
+  EXPECT_FALSE(refused.subscriptions_changed);
+  EXPECT_NE(OnlyError(refused).find("subscribe: at most 4 subscription changes per second"), std::string::npos);
+  EXPECT_TRUE(s.subscriptions.empty());
+  const json params = {{"op", "subscribeParameterUpdates"}, {"parameterNames", {"/experiments/e1/environment.k"}}};
+  EXPECT_NE(OnlyError(at(params, 0)).find("at most 4"), std::string::npos);
+  EXPECT_TRUE(s.parameter_subscriptions.empty());
+  // Other messages are not subscription changes.
+  const Reply got = at({{"op", "getParameters"}, {"parameterNames", json::array()}, {"id", "g"}}, 0);
+  ASSERT_EQ(got.frames.size(), 1u);
+  EXPECT_EQ(json::parse(got.frames[0].bytes)["op"], "parameterValues");
+  // A quarter second later: one more (4/s), not two.
+  EXPECT_TRUE(at(sub, 250'000'000).subscriptions_changed);
+  EXPECT_NE(OnlyError(at(unsub, 250'000'000)), "");
+  EXPECT_EQ(s.subscriptions.size(), 1u);
+}
+
 TEST(FoxgloveProtocol, GarbageGetsStatusErrorsThenAClose) {
   FakeBackend b;
   SessionState s;
@@ -163,14 +191,14 @@ TEST(FoxgloveProtocol, GarbageGetsStatusErrorsThenAClose) {
       {std::string("\x02\x00\x00\x00\x00", 5), true},    // service call
   };
   for (const auto& [m, binary] : garbage) {
-    const Reply r = HandleClientMessage(s, m, binary, b);
+    const Reply r = HandleClientMessage(s, m, binary, b, 0);
     EXPECT_NE(OnlyError(r), "") << "message " << json(m).dump();
     EXPECT_TRUE(r.close_reason.empty());
   }
   EXPECT_TRUE(s.subscriptions.empty());
   EXPECT_TRUE(b.forces.empty());
   Reply last;
-  for (int i = static_cast<int>(garbage.size()); i < fg::kMaxProtocolErrors; ++i) last = HandleClientMessage(s, "x", false, b);
+  for (int i = static_cast<int>(garbage.size()); i < fg::kMaxProtocolErrors; ++i) last = HandleClientMessage(s, "x", false, b, 0);
   EXPECT_EQ(last.close_reason, "too many protocol errors");
 }
 
@@ -191,7 +219,7 @@ TEST(FoxgloveProtocol, ClientPublishSetsTheLiveForceWithTheToken) {
   auto publish = [&](std::uint32_t channel, const std::string& payload) {
     std::string m(1, '\x01');
     for (int i = 0; i < 4; ++i) m.push_back(static_cast<char>((channel >> (8 * i)) & 0xFF));
-    return HandleClientMessage(s, m + payload, true, b);
+    return HandleClientMessage(s, m + payload, true, b, 0);
   };
   EXPECT_TRUE(publish(1, "{\"f_h\": 3.5}").frames.empty());
   ASSERT_EQ(b.forces.size(), 1u);
@@ -337,7 +365,7 @@ TEST(FoxgloveProtocol, RandomizedHostileMessages) {
     }
     s.errors = 0;  // keep the connection open to test every path
     Reply r;
-    ASSERT_NO_THROW(r = HandleClientMessage(s, m, rng() % 2 == 0, b));
+    ASSERT_NO_THROW(r = HandleClientMessage(s, m, rng() % 2 == 0, b, 0));
     for (const auto& f : r.frames) {
       ASSERT_FALSE(f.binary);
       const json j = json::parse(f.bytes, nullptr, false);

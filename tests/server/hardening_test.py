@@ -4,12 +4,16 @@ stall, memory growth, a denial of service, a job flood. Loopback only (127.0.0.1
 127.0.0.2 as a second client address), every loop bounded.
 
 usage: hardening_test.py SERVER_BINARY TEST
-  TEST: depth | crosssite | stall | memory | slowloris | jobs | token | http
+  TEST: depth | crosssite | stall | memory | slowloris | websockets | subscriptions | jobs | token | http
 """
+import base64
 import json
 import os
+import selectors
 import socket
+import struct
 import sys
+import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -238,6 +242,345 @@ def test_slowloris(binary):
         s.stop()
 
 
+# Raw WebSocket clients driven by one thread, for many connections at once.
+FOXGLOVE = "foxglove.websocket.v1"
+
+
+def ws_frame(payload, opcode):
+    """A masked client frame."""
+    mask = os.urandom(4)
+    n = len(payload)
+    head = bytes([0x80 | opcode]) + (bytes([0x80 | n]) if n < 126 else bytes([0x80 | 126]) + struct.pack("!H", n))
+    return head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+
+
+def ws_parse(buf):
+    """(opcode, payload, bytes used) of the first whole server frame in buf, or None."""
+    if len(buf) < 2:
+        return None
+    n, at = buf[1] & 0x7F, 2
+    if n == 126:
+        if len(buf) < 4:
+            return None
+        n, at = struct.unpack("!H", buf[2:4])[0], 4
+    elif n == 127:
+        if len(buf) < 10:
+            return None
+        n, at = struct.unpack("!Q", buf[2:10])[0], 10
+    if len(buf) < at + n:
+        return None
+    return buf[0] & 0x0F, buf[at:at + n], at + n
+
+
+class RawClient:
+    """One WebSocket client from `source`. reads=True: reads every frame and answers pings
+    (what a browser does); reads=False: never reads, sends an unsolicited pong every
+    0.3 s (which keeps a ping-based idle timeout satisfied)."""
+
+    def __init__(self, port, path, source, subprotocol=None, reads=True, rcvbuf=None):
+        self.reads, self.messages, self.pings, self.texts = reads, 0, 0, []
+        self.closed_at, self.close_reason, self.last_pong = None, None, 0.0
+        self.sock = socket.socket()
+        if rcvbuf:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        self.sock.settimeout(5)
+        self.sock.bind((source, 0))
+        self.status, self.buf, self.opened_at = 0, b"", None
+        try:
+            self.sock.connect(("127.0.0.1", port))
+            key = base64.b64encode(os.urandom(16)).decode()
+            proto = f"Sec-WebSocket-Protocol: {subprotocol}\r\n" if subprotocol else ""
+            self.sock.sendall((f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                               f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+                               f"{proto}\r\n").encode())
+            resp = b""
+            while b"\r\n\r\n" not in resp and len(resp) < 65536:
+                chunk = self.sock.recv(4096)
+                if not chunk:
+                    break
+                resp += chunk
+            head, _, self.buf = resp.partition(b"\r\n\r\n")
+            self.status = int(head.split(b" ")[1]) if head.startswith(b"HTTP/") else 0
+            self.opened_at = time.monotonic()
+        except OSError:
+            pass
+        if self.status != 101:
+            self.sock.close()
+            self.closed_at = time.monotonic()
+        else:
+            self.sock.setblocking(False)
+
+    def send_text(self, obj):
+        self.sock.sendall(ws_frame(json.dumps(obj).encode(), 1))
+
+    def on_readable(self):
+        try:
+            chunk = self.sock.recv(1 << 20)
+        except BlockingIOError:
+            return
+        except OSError:
+            chunk = b""
+        if not chunk:
+            return self.finish()
+        self.buf += chunk
+        while (f := ws_parse(self.buf)) is not None:
+            op, payload, used = f
+            self.buf = self.buf[used:]
+            self.messages += 1
+            if op == 9:
+                self.pings += 1
+                try:
+                    self.sock.sendall(ws_frame(payload, 10))
+                except OSError:
+                    return self.finish()
+            elif op == 8:
+                self.close_reason = payload[2:].decode(errors="replace")
+                return self.finish()
+            elif op == 1 and len(self.texts) < 50:
+                self.texts.append(json.loads(payload))
+
+    def tick(self, now):
+        if not self.reads and self.closed_at is None and now - self.last_pong > 0.3:
+            self.last_pong = now
+            try:
+                self.sock.send(ws_frame(b"", 10))
+            except BlockingIOError:
+                pass
+            except OSError:
+                self.finish()
+
+    def finish(self):
+        if self.closed_at is None:
+            self.closed_at = time.monotonic()
+            self.sock.close()
+
+
+class Driver(threading.Thread):
+    """Runs the clients' I/O until stopped (bounded by `limit` seconds)."""
+
+    def __init__(self, clients, limit=60):
+        super().__init__(daemon=True)
+        self.clients, self.limit, self.halt = [c for c in clients if c.closed_at is None], limit, threading.Event()
+        self.lock = threading.Lock()
+
+    def run(self):
+        sel = selectors.DefaultSelector()
+        for c in self.clients:
+            # A client that does not read is watched for the end of the connection only
+            # through its sends failing (tick), like a peer whose window stays shut.
+            if c.reads:
+                sel.register(c.sock, selectors.EVENT_READ, c)
+        t_end = time.monotonic() + self.limit
+        while not self.halt.is_set() and time.monotonic() < t_end:
+            for key, _ in sel.select(timeout=0.05):
+                with self.lock:
+                    key.data.on_readable()
+                if key.data.closed_at is not None:
+                    sel.unregister(key.fileobj)
+            now = time.monotonic()
+            with self.lock:
+                for c in self.clients:
+                    c.tick(now)
+        sel.close()
+
+    def stop(self):
+        self.halt.set()
+        self.join(10)
+
+
+def open_clients(port, n, source, kinds, **kw):
+    """n clients from `source`, cycling through kinds: "stream" or "foxglove"."""
+    out = []
+    for i in range(n):
+        kind = kinds[i % len(kinds)]
+        if kind == "foxglove":
+            out.append(RawClient(port, "/api/v1/foxglove", source, subprotocol=FOXGLOVE, **kw))
+        else:
+            out.append(RawClient(port, f"/api/v1/experiments/default/stream?token={TOKEN}", source, **kw))
+    return out
+
+
+def connections(s):
+    m = s.req("GET", "/metrics")[2].decode()
+    return int(next(line.split()[1] for line in m.splitlines() if line.startswith("haptics_http_connections ")))
+
+
+def test_websockets(binary):
+    # 1. 256 WebSocket clients from one address (127.0.0.2) that answer pings: the
+    #    per-address cap admits limits.connections_per_client of them, and a second
+    #    client (127.0.0.1) is served within 1 s, HTTP and a stream.
+    per_client = 32
+    s = Server(binary, config={"limits": {"connections": 256, "connections_per_client": per_client,
+                                          "ws_idle_timeout_s": 1}})
+    attackers, driver = [], None
+    try:
+        attackers = open_clients(s.port, 256, "127.0.0.2", ["stream", "foxglove"])
+        admitted = [c for c in attackers if c.status == 101]
+        refused = sum(1 for c in attackers if c.status == 503)
+        driver = Driver(admitted)
+        driver.start()
+        time.sleep(3.0)  # three idle timeouts: each admitted client has answered pings
+        with driver.lock:
+            alive = [c for c in admitted if c.closed_at is None]
+            min_pings = min((c.pings for c in admitted), default=0)
+        t0 = time.monotonic()
+        status, _, _ = request(s.port, "GET", "/api/v1/health")
+        ws = WebSocket(s.port, f"/api/v1/experiments/default/stream?token={TOKEN}")
+        hello = ws.recv() if ws.status == 101 else None
+        took = time.monotonic() - t0
+        ws.close()
+        log(f"websockets: 256 clients from 127.0.0.2 answering pings: {len(admitted)} admitted "
+            f"({len(alive)} still open after 3 s, each answered >= {min_pings} pings), {refused} refused 503; "
+            f"a second client: health {status}, stream {ws.status} with hello, in {took * 1000:.0f} ms")
+        assert len(admitted) == per_client and refused == 256 - per_client, (len(admitted), refused)
+        assert len(alive) == per_client and min_pings >= 1, (len(alive), min_pings)
+        assert status == 200 and ws.status == 101 and hello and hello["type"] == "hello" and took < 1.0, (status, took)
+    finally:
+        if driver:
+            driver.stop()
+        for c in attackers:
+            c.finish()
+        s.stop()
+
+    # 2. Clients of no use are closed after limits.ws_unused_timeout_s although they keep
+    #    Beast's ping timeout satisfied: Foxglove clients that answer pings and subscribe
+    #    to nothing, and stream clients that never read (their writes stall) and send a
+    #    pong now and then. A reading stream client and a subscribed Foxglove client stay.
+    unused_s = 2.0
+    s = Server(binary, realtime=True,
+               config={"limits": {"ws_idle_timeout_s": 1, "ws_unused_timeout_s": unused_s, "ws_rows_per_s": 1e6}})
+    clients, driver = [], None
+    try:
+        base = connections(s)
+        idle_fox = open_clients(s.port, 4, "127.0.0.2", ["foxglove"])
+        deaf = open_clients(s.port, 4, "127.0.0.2", ["stream"], reads=False, rcvbuf=4096)
+        for c in deaf:  # the most it may ask: the writes stall at once
+            c.send_text({"type": "subscribe", "sample_hz": 1e5, "frame_hz": 1000})
+        reader = open_clients(s.port, 1, "127.0.0.1", ["stream"])[0]
+        fox = open_clients(s.port, 1, "127.0.0.1", ["foxglove"])[0]
+        clients = idle_fox + deaf + [reader, fox]
+        assert all(c.status == 101 for c in clients), [c.status for c in clients]
+        t_open = time.monotonic()
+        driver = Driver(clients)
+        driver.start()
+        subscribed = False
+        useless = idle_fox + deaf
+        while time.monotonic() - t_open < 6 * unused_s + 10:
+            with driver.lock:
+                if not subscribed:  # the status channel of "default", from the advertisement
+                    for m in fox.texts:
+                        if m.get("op") == "advertise":
+                            ch = next(c["id"] for c in m["channels"] if c["topic"] == "/experiments/default/status")
+                            fox.send_text({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": ch}]})
+                            subscribed = True
+                if all(c.closed_at is not None for c in useless):
+                    break
+            time.sleep(0.1)
+        time.sleep(unused_s)  # the useful ones outlive the closing by a timeout
+        with driver.lock:
+            fox_closed = [round(c.closed_at - c.opened_at, 2) if c.closed_at else None for c in idle_fox]
+            deaf_closed = [round(c.closed_at - c.opened_at, 2) if c.closed_at else None for c in deaf]
+            reasons = {c.close_reason for c in idle_fox}
+            useful_open = [c.closed_at is None for c in (reader, fox)]
+            m_reader, m_fox = reader.messages, fox.messages
+        after = connections(s)
+        log(f"websockets: unused timeout {unused_s} s: Foxglove clients without a subscription closed after "
+            f"{fox_closed} s ({reasons}); stream clients that never read closed after {deaf_closed} s; the reading "
+            f"stream client and the subscribed Foxglove client open: {useful_open} ({m_reader}, {m_fox} messages); "
+            f"connections {base} -> {after}")
+        # The server counts from its accept, a moment before the client sees the upgrade.
+        assert all(t is not None and unused_s - 0.1 <= t <= 1.25 * unused_s + 1 for t in fox_closed), fox_closed
+        assert reasons == {f"no subscription for {unused_s:g} s (limits.ws_unused_timeout_s)"}, reasons
+        assert all(t is not None and t >= unused_s for t in deaf_closed), deaf_closed
+        assert subscribed and useful_open == [True, True] and m_reader > 10 and m_fox > 3, (useful_open, m_reader, m_fox)
+        assert after == base + 2, (base, after)  # the two useful clients (the metrics request has ended)
+    finally:
+        if driver:
+            driver.stop()
+        for c in clients:
+            c.finish()
+        s.stop()
+
+
+def test_subscriptions(binary):
+    """A client flooding subscription changes gets at most limits.ws_subscriptions_per_s
+    of them applied (a burst of one second's worth, then that rate); the rest are refused
+    and change nothing. A Foxglove client that goes on is closed for its errors."""
+    rate = 10
+    s = Server(binary, config={"limits": {"ws_subscriptions_per_s": rate}})
+    try:
+        n = 300
+        ws = WebSocket(s.port, f"/api/v1/experiments/default/stream?token={TOKEN}")
+        assert ws.status == 101
+        t0 = time.monotonic()
+        for i in range(n):
+            ws.send({"type": "subscribe", "sample_hz": 100 + i, "frame_hz": 10})
+        granted, refused, last = [], 0, None
+        deadline = time.monotonic() + 30
+        while len(granted) + refused < n and time.monotonic() < deadline:
+            m = ws.recv()
+            if m is None:
+                break
+            if m["type"] == "subscribed":
+                granted.append(m["sample_hz"])
+            elif m["type"] == "error":
+                assert m["status"] == 429 and "ws_subscriptions_per_s" in m["detail"], m
+                last = m
+                refused += 1
+        elapsed = time.monotonic() - t0
+        # A second later the budget has refilled: the next one is applied.
+        time.sleep(1.0)
+        ws.send({"type": "subscribe", "sample_hz": 1000, "frame_hz": 30})
+        after = None
+        while after is None and time.monotonic() < deadline:
+            m = ws.recv()
+            if m is None or m["type"] in ("subscribed", "error"):
+                after = m
+        log(f"subscriptions: {n} subscribe messages in {elapsed:.2f} s: {len(granted)} applied, {refused} refused "
+            f"(429: {last and last['detail']})")
+        assert len(granted) + refused == n, (len(granted), refused)
+        assert rate <= len(granted) <= rate + rate * elapsed + 1, (len(granted), elapsed)
+        assert granted == sorted(granted) and granted[:rate] == [100 + i for i in range(rate)], granted
+        assert after and after["type"] == "subscribed" and after["sample_hz"] == 1000, after
+        ws.close()
+
+        fox = WebSocket(s.port, "/api/v1/foxglove", headers={"Sec-WebSocket-Protocol": FOXGLOVE})
+        assert fox.status == 101
+        channel = None
+        while channel is None:
+            m = fox.recv()
+            if m.get("op") == "advertise":
+                channel = next(c["id"] for c in m["channels"] if c["topic"] == "/experiments/default/telemetry")
+        for i in range(n // 2):
+            try:
+                fox.send({"op": "subscribe", "subscriptions": [{"id": i, "channelId": channel}]})
+                fox.send({"op": "unsubscribe", "subscriptionIds": [i]})
+            except OSError:
+                break
+        limited, others, closed = 0, 0, False
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                m = fox.recv()
+            except (ConnectionError, OSError):
+                m = None
+            if m is None:
+                closed = True
+                break
+            if m.get("op") == "status" and m.get("level") == 2:
+                if "subscription changes per second (limits.ws_subscriptions_per_s)" in m["message"]:
+                    limited += 1
+                else:
+                    others += 1
+        fox.close()
+        log(f"subscriptions: Foxglove: {n} subscribe/unsubscribe messages: {limited} refused for the rate, "
+            f"{others} other errors; closed: {closed}")
+        assert closed and limited > 0 and limited + others >= 100, (closed, limited, others)
+        assert s.json("GET", "/api/v1/health")["status"] == "ok"
+    finally:
+        s.stop()
+
+
 def threads(s):
     return len(os.listdir(f"/proc/{s.proc.pid}/task"))
 
@@ -324,5 +667,6 @@ def test_http(binary):
 if __name__ == "__main__":
     binary, test = sys.argv[1], sys.argv[2]
     {"depth": test_depth, "crosssite": test_crosssite, "stall": test_stall, "memory": test_memory,
-     "slowloris": test_slowloris, "jobs": test_jobs, "token": test_token, "http": test_http}[test](binary)
+     "slowloris": test_slowloris, "websockets": test_websockets, "subscriptions": test_subscriptions,
+     "jobs": test_jobs, "token": test_token, "http": test_http}[test](binary)
     log(f"{test}: OK")

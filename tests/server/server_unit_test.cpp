@@ -193,19 +193,44 @@ TEST(Request, HostAndOriginChecksAreIndependent) {
 TEST(WsProtocol, ClientMessagesWithoutSockets) {
   using namespace ws_protocol;
   const Rates cur;
-  auto o = HandleClientMessage(R"({"type":"subscribe","sample_hz":250,"frame_hz":20})", false, cur);
+  RateBudget any;  // no limit
+  auto o = HandleClientMessage(R"({"type":"subscribe","sample_hz":250,"frame_hz":20})", false, cur, any, 0);
   ASSERT_TRUE(o.subscribe);
   EXPECT_EQ(o.subscribe->sample_hz, 250);
   EXPECT_EQ(o.subscribe->frame_hz, 20);
-  EXPECT_FALSE(HandleClientMessage(R"({"type":"subscribe","sample_hz":1e6})", false, cur).subscribe);
-  EXPECT_NE(HandleClientMessage(R"({"type":"operator","f_h":1})", false, cur).reply.find("401"), std::string::npos);
-  EXPECT_EQ(HandleClientMessage(R"({"type":"operator","f_h":2.5})", true, cur).live_force, 2.5);
-  EXPECT_FALSE(HandleClientMessage(R"({"type":"operator","f_h":1e9})", true, cur).live_force);
+  EXPECT_FALSE(HandleClientMessage(R"({"type":"subscribe","sample_hz":1e6})", false, cur, any, 0).subscribe);
+  EXPECT_NE(HandleClientMessage(R"({"type":"operator","f_h":1})", false, cur, any, 0).reply.find("401"), std::string::npos);
+  EXPECT_EQ(HandleClientMessage(R"({"type":"operator","f_h":2.5})", true, cur, any, 0).live_force, 2.5);
+  EXPECT_FALSE(HandleClientMessage(R"({"type":"operator","f_h":1e9})", true, cur, any, 0).live_force);
   for (const char* bad : {"", "[]", "{", "null", R"({"type":7})", R"({"type":"nope"})", R"({"type":"subscribe","x":1})"}) {
-    const auto r = HandleClientMessage(bad, true, cur);
+    const auto r = HandleClientMessage(bad, true, cur, any, 0);
     EXPECT_FALSE(r.subscribe || r.live_force) << bad;
     EXPECT_NE(r.reply.find("\"error\""), std::string::npos) << bad;
   }
+}
+
+TEST(WsProtocol, SubscriptionsBeyondTheBudgetAreRefusedAndChangeNothing) {
+  using namespace ws_protocol;
+  const Rates cur;
+  RateBudget budget(5);  // 5 per second, a burst of 5
+  const std::string sub = R"({"type":"subscribe","sample_hz":250})";
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(HandleClientMessage(sub, false, cur, budget, 0).subscribe) << i;
+  const auto refused = HandleClientMessage(sub, false, cur, budget, 0);
+  EXPECT_FALSE(refused.subscribe);
+  EXPECT_NE(refused.reply.find("\"status\":429"), std::string::npos) << refused.reply;
+  EXPECT_NE(refused.reply.find("at most 5 subscriptions per second"), std::string::npos) << refused.reply;
+  // Operator input is not a subscription: the budget does not apply to it.
+  EXPECT_EQ(HandleClientMessage(R"({"type":"operator","f_h":1})", true, cur, budget, 0).live_force, 1);
+  // 0.25 s later one more (5/s), not two; seconds later a full burst again, not more.
+  EXPECT_TRUE(HandleClientMessage(sub, false, cur, budget, 250'000'000).subscribe);
+  EXPECT_FALSE(HandleClientMessage(sub, false, cur, budget, 250'000'000).subscribe);
+  int granted = 0;
+  for (int i = 0; i < 20; ++i) granted += HandleClientMessage(sub, false, cur, budget, 5'000'000'000).subscribe ? 1 : 0;
+  EXPECT_EQ(granted, 5);
+  // An invalid one is answered as invalid (422), whatever the budget.
+  EXPECT_NE(HandleClientMessage(R"({"type":"subscribe","sample_hz":1e6})", false, cur, budget, 5'000'000'000)
+                .reply.find("\"status\":422"),
+            std::string::npos);
 }
 
 }  // namespace
