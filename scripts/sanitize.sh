@@ -6,10 +6,14 @@
 #                              API tests against an instrumented haptic-server)
 #   scripts/sanitize.sh tsan   TSan (build-tsan/): the server tests (threads: I/O,
 #                              real-time workers, publisher, jobs)
-# Left out of both: the load benchmark's short run and the fidelity suite (figures an
-# instrumented build cannot meet or takes minutes for), the fuzz replays (scripts/fuzz.sh
-# runs the harnesses under ASan + UBSan), the browser and npm interop tests (they
-# exercise the page and the npm clients).
+# Left out: what asserts figures an instrumented build cannot meet: the load benchmark's
+# short run, the fidelity suite, RSS bounds (server_slow, server_hardening_memory and
+# _jobs: ASan's quarantine keeps 256 MB of freed memory, TSan's shadow is 4-8x), no ring
+# drops at speed 10 (server_imitation: the instrumented publisher falls behind),
+# placement by measured step cost (Placement.RegistryPlacesByMeasuredCost); the fuzz
+# replays (scripts/fuzz.sh runs the harnesses under ASan + UBSan); the browser and npm
+# interop tests (they exercise the page and the npm clients).
+# Further arguments go to ctest (e.g. -R '^server_' for the server's API tests alone).
 # Every sanitizer report of every process (tests and the servers they start) is written
 # to <build>/sanitizer-reports/; the run prints how many tests ran and passed and how
 # many reports there are. Exit code 0: every test passed and there is no report.
@@ -20,19 +24,20 @@ cxx=${HAPTICS_SANITIZE_CXX:-clang++-14}
 launcher=()
 if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 server_targets=(server_tests foxglove_protocol_tests haptic-server)
+figures='NOT_BUILT|load_bench|server_slow$|server_hardening_memory|server_hardening_jobs|server_imitation|Placement.RegistryPlacesByMeasuredCost'
 case "$mode" in
   asan)
     build=build-asan
     flags=address,undefined
     targets=(core_tests mcap_tests hapticsim "${server_targets[@]}")
-    select=(-E 'load_bench|fidelity|fuzz|web|interop|NOT_BUILT')
+    select=(-E "$figures|fidelity|fuzz|web|interop")
     run=()
     ;;
   tsan)
     build=build-tsan
     flags=thread
     targets=("${server_targets[@]}")
-    select=(-L server -E 'load_bench|NOT_BUILT')
+    select=(-L server -E "$figures")
     # TSan's shadow memory needs the classic address-space layout (no ASLR).
     run=(setarch "$(uname -m)" -R)
     ;;
@@ -51,7 +56,7 @@ cmake --build "$build" --parallel 2 --target "${targets[@]}"
 rm -rf "$reports"
 mkdir -p "$reports"
 status=0
-"${run[@]}" ctest --test-dir "$build" --output-on-failure --timeout 900 "${select[@]}" | tee "$build/sanitize.log" ||
+"${run[@]}" ctest --test-dir "$build" --output-on-failure --timeout 900 "${select[@]}" "${@:2}" | tee "$build/sanitize.log" ||
   status=1
 found=$(find "$reports" -type f | wc -l)
 for f in $(find "$reports" -type f | sort); do

@@ -88,8 +88,10 @@ int main(int argc, char** argv) {
   }
 
   try {
-    boost::asio::io_context ioc{1};
+    // The App outlives the io_context: sessions still queued in it at shutdown are
+    // destroyed with it, and they refer to the App (its counters).
     haptics::server::App app(config);
+    boost::asio::io_context ioc{1};
     std::shared_ptr<void> listener;
     const unsigned short port = haptics::server::StartListener(ioc, app, listener);
     app.Start();

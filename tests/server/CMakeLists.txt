@@ -51,7 +51,8 @@ set_tests_properties(server_readme PROPERTIES TIMEOUT 30 LABELS server)
 
 # Attacks as regression tests (tests/server/hardening_test.py): deep JSON, cross-site
 # requests and DNS rebinding, a stalling experiment, a never-reading client, slowloris,
-# a job flood, the generated token, transfer codings and overflowing literals.
+# WebSocket clients that answer pings (and ones of no use), a subscription flood, a job
+# flood, the generated token, transfer codings and overflowing literals.
 foreach(t depth crosssite stall memory slowloris websockets subscriptions jobs token http)
   add_test(NAME server_hardening_${t}
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hardening_test.py $<TARGET_FILE:haptic-server> ${t})

@@ -400,6 +400,14 @@ def open_clients(port, n, source, kinds, **kw):
     return out
 
 
+def shut_down(s, driver, clients):
+    if driver:
+        driver.stop()
+    for c in clients:
+        c.finish()
+    s.stop()
+
+
 def connections(s):
     m = s.req("GET", "/metrics")[2].decode()
     return int(next(line.split()[1] for line in m.splitlines() if line.startswith("haptics_http_connections ")))
@@ -436,11 +444,7 @@ def test_websockets(binary):
         assert len(alive) == per_client and min_pings >= 1, (len(alive), min_pings)
         assert status == 200 and ws.status == 101 and hello and hello["type"] == "hello" and took < 1.0, (status, took)
     finally:
-        if driver:
-            driver.stop()
-        for c in attackers:
-            c.finish()
-        s.stop()
+        shut_down(s, driver, attackers)
 
     # 2. Clients of no use are closed after limits.ws_unused_timeout_s although they keep
     #    Beast's ping timeout satisfied: Foxglove clients that answer pings and subscribe
@@ -495,11 +499,7 @@ def test_websockets(binary):
         assert subscribed and useful_open == [True, True] and m_reader > 10 and m_fox > 3, (useful_open, m_reader, m_fox)
         assert after == base + 2, (base, after)  # the two useful clients (the metrics request has ended)
     finally:
-        if driver:
-            driver.stop()
-        for c in clients:
-            c.finish()
-        s.stop()
+        shut_down(s, driver, clients)
 
 
 def test_subscriptions(binary):
