@@ -16,12 +16,21 @@
 #include "ws_protocol.h"
 
 // Counts allocations on this thread while `counting` is set (replaces the global operator
-// new and delete, malloc-based; GCC cannot see that the pair matches).
+// new and delete, malloc-based; GCC cannot see that the pair matches). Not under TSan,
+// whose runtime defines them itself (scripts/sanitize.sh tsan).
+#if defined(__SANITIZE_THREAD__)
+#define HAPTICS_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define HAPTICS_TSAN 1
+#endif
+#endif
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 thread_local bool counting = false;
 thread_local long allocations = 0;
 }  // namespace
+#ifndef HAPTICS_TSAN
 void* operator new(std::size_t n) {
   if (counting) ++allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -29,6 +38,7 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace haptics::server {
 namespace {
@@ -119,6 +129,9 @@ TEST(TelemetryFrame, JsonFormHoldsTheSameDoubles) {
 }
 
 TEST(TelemetryFrame, AddingRowsAllocatesNothingOnceWarm) {
+#ifdef HAPTICS_TSAN
+  GTEST_SKIP() << "operator new is TSan's here: allocations are not counted";
+#endif
   for (const auto format : {TelemetryFormat::kJson, TelemetryFormat::kBinary32, TelemetryFormat::kBinary64}) {
     TelemetryFrameBuilder b(format);
     for (int i = 0; i < 100; ++i) b.Add(Row(i), i);
