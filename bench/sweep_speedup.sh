@@ -3,8 +3,9 @@
 # would run (10 seeds x gel, sponge, steel, 20 s each: 30 points) with --jobs 1 and
 # --jobs 2, interleaved run by run by hyperfine (Debian package hyperfine), then the
 # median wall time of each and their ratio, from this one run. The two outputs must be
-# the same file. The load average is printed before and after: on a shared machine
-# the ratio measures the scheduler's share as much as the pool.
+# the same file. Also the CPU time (user + system) of each: what the pool costs beyond
+# the work itself. The load average is printed before and after: on a shared machine
+# the wall-time ratio measures the scheduler's share as much as the pool.
 #
 #   bench/sweep_speedup.sh [path/to/hapticsim] [rounds, default 10] [duration, default 20]
 set -euo pipefail
@@ -23,12 +24,17 @@ cmp "$out/sweep-1.csv" "$out/sweep-2.csv" && echo "outputs of --jobs 1 and --job
 python3 - "$out/runs.json" "$duration" <<'PY'
 import json, statistics, sys
 runs = json.load(open(sys.argv[1]))["results"]
-times = {j: [r["times"][0] for r in runs if r["parameters"]["jobs"] == j] for j in ("1", "2")}
-med = {j: statistics.median(t) for j, t in times.items()}
-print(f"grid: seed=1..10 x environment.name=[gel,sponge,steel], --duration {sys.argv[2]} (30 points), {len(times['1'])} runs each, interleaved")
-print("| --jobs | median wall [s] | min | max |")
-print("|---|---|---|---|")
+def of(j, key):
+    return [r[key][0] if isinstance(r[key], list) else r[key] for r in runs if r["parameters"]["jobs"] == j]
+wall = {j: of(j, "times") for j in ("1", "2")}
+cpu = {j: [u + s for u, s in zip(of(j, "user"), of(j, "system"))] for j in ("1", "2")}
+med = {j: statistics.median(t) for j, t in wall.items()}
+cmed = {j: statistics.median(t) for j, t in cpu.items()}
+print(f"grid: seed=1..10 x environment.name=[gel,sponge,steel], --duration {sys.argv[2]} (30 points), {len(wall['1'])} runs each, interleaved")
+print("| --jobs | median wall [s] | min | max | median CPU, user + system [s] |")
+print("|---|---|---|---|---|")
 for j in ("1", "2"):
-    print(f"| {j} | {med[j]:.3f} | {min(times[j]):.3f} | {max(times[j]):.3f} |")
-print(f"speed-up (ratio of medians): {med['1'] / med['2']:.2f}x")
+    print(f"| {j} | {med[j]:.3f} | {min(wall[j]):.3f} | {max(wall[j]):.3f} | {cmed[j]:.3f} |")
+print(f"speed-up (ratio of median wall times): {med['1'] / med['2']:.2f}x")
+print(f"CPU time on two threads / on one: {cmed['2'] / cmed['1']:.3f} (two idle cores would allow at most {2 * cmed['1'] / cmed['2']:.2f}x)")
 PY
