@@ -58,3 +58,6 @@ target_link_libraries(fidelity PRIVATE haptics_core)
 target_compile_options(fidelity PRIVATE ${HAPTICS_WARNINGS})
 add_test(NAME fidelity COMMAND fidelity)
 set_tests_properties(fidelity PROPERTIES TIMEOUT 300)
+# Ten-minute runs of each preset: the stiffness holds (tests/long_run_test.py).
+add_test(NAME long_runs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/long_run_test.py $<TARGET_FILE:hapticsim>)
+set_tests_properties(long_runs PROPERTIES TIMEOUT 600)
