@@ -34,6 +34,11 @@ def main():
         w = windows(hapticsim, material)
         assert len(w) == 10, f"{material}: {len(w)} windows, expected 10"
         first, last = w[0]["smnn"], w[-1]["smnn"]
+        if any(x[k] is None for x in (first, last) for k in ("k_err_p90", "k_err_p50", "wrong_share")):
+            # null: no sample identified in that minute.
+            failures.append(f"{material}: nothing identified in the first or the last minute "
+                            f"(coverage {first['coverage']:.3f} / {last['coverage']:.3f})")
+            continue
         line = (f"{material}: p90 {100 * first['k_err_p90']:.1f} % -> {100 * last['k_err_p90']:.1f} %, "
                 f"wrong {100 * first['wrong_share']:.2f} % -> {100 * last['wrong_share']:.2f} %, "
                 f"p50 of the last minute {100 * last['k_err_p50']:.1f} %, "
