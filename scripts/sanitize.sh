@@ -9,7 +9,8 @@
 # Left out: what asserts figures an instrumented build cannot meet: the load benchmark's
 # short run, the fidelity suite, RSS bounds (server_slow, server_hardening_memory and
 # _jobs: ASan's quarantine keeps 256 MB of freed memory, TSan's shadow is 4-8x), no ring
-# drops at speed 10 (server_imitation: the instrumented publisher falls behind),
+# drops at speed 10 (server_imitation; under TSan also the recording file tests and the
+# stall test's timing, see below: the instrumented publisher falls behind the ring),
 # placement by measured step cost (Placement.RegistryPlacesByMeasuredCost); the fuzz
 # replays (scripts/fuzz.sh runs the harnesses under ASan + UBSan); the browser and npm
 # interop tests (they exercise the page and the npm clients).
@@ -36,8 +37,12 @@ case "$mode" in
   tsan)
     build=build-tsan
     flags=thread
-    targets=("${server_targets[@]}")
-    select=(-L server -E "$figures")
+    targets=(hapticsim "${server_targets[@]}")  # server_sweep compares with hapticsim sweep
+    # TSan slows the publisher and the I/O thread 5-15x: at speed 10 the publisher falls
+    # behind the telemetry ring (as in server_imitation), so the recording file tests'
+    # no-gap and row-count figures fail, and the stall test's client-side sim/wall
+    # (HTTP latency in it) read 0.9978 while the loop's own windows read 1.0000.
+    select=(-L server -E "$figures|server_recording_file_|server_hardening_stall")
     # TSan's shadow memory needs the classic address-space layout (no ASLR).
     run=(setarch "$(uname -m)" -R)
     ;;
