@@ -6,7 +6,12 @@
 //
 //   haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]
 //                     [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]
-//                     [--max-load X] [--operator-hz 10]
+//                     [--max-load X] [--operator-hz 10] [--recording-dir DIR|off]
+//                     [--ring-records 8192]
+//
+// Recordings stream to disk as the shipped configuration has them (config/server.json:
+// recording.dir): by default into a new temporary directory, removed after each N;
+// `--recording-dir off` runs without files.
 //
 // Wire bytes: each client counts the payload bytes of its telemetry messages and the
 // rows they carry (JSON: the rows array's length; binary: the header's row count);
@@ -23,8 +28,13 @@
 // f_h = v; it counts the frames that arrived in between without it. It reads JSON.
 //
 // Target (at N = 256): sim/wall ≥ 0.999 for every experiment, skipped steps ≤ 0.1 % of
-// the steps owed, newest-row latency p99 ≤ 10 ms, no frame dropped.
+// the steps owed, newest-row latency p99 ≤ 10 ms, no frame dropped, and the clients
+// received at least 99 % of the frames due (N · frame_hz · window: a frame never built
+// is not a drop, so this is counted apart).
 #include <spdlog/spdlog.h>
+
+#include <pthread.h>
+#include <stdlib.h>
 
 #include <algorithm>
 #include <boost/asio.hpp>
@@ -32,6 +42,7 @@
 #include <boost/beast/websocket.hpp>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -214,8 +225,8 @@ std::vector<Counters> Read(haptics::server::App& app, const std::vector<std::str
 int main(int argc, char** argv) {
   std::vector<int> ns = {1, 32, 64, 128, 256};
   double seconds = 10, warmup = 1, frame_hz = 30, sample_hz = 1000, max_load = -1, operator_hz = 10;
-  int workers = 0;
-  std::string format = "binary32";
+  int workers = 0, ring_records = 0;
+  std::string format = "binary32", recording_dir;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--n") ns = ParseList(v);
@@ -227,11 +238,14 @@ int main(int argc, char** argv) {
     else if (a == "--max-load") max_load = std::stod(v);
     else if (a == "--operator-hz") operator_hz = std::stod(v);
     else if (a == "--format") format = v;
+    else if (a == "--recording-dir") recording_dir = v;
+    else if (a == "--ring-records") ring_records = std::stoi(v);
     else {
       std::fprintf(stderr,
                    "usage: haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]\n"
                    "                         [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]\n"
-                   "                         [--max-load X] [--operator-hz 10]\n");
+                   "                         [--max-load X] [--operator-hz 10] [--recording-dir DIR|off]\n"
+                   "                         [--ring-records 8192]\n");
       return 2;
     }
   }
@@ -241,6 +255,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::printf("format: %s\n", format.c_str());
+  std::string temp_dir;
+  if (recording_dir.empty()) {
+    std::string pattern = (std::filesystem::temp_directory_path() / "haptic-load-XXXXXX").string();
+    if (::mkdtemp(pattern.data()) == nullptr) {
+      std::fprintf(stderr, "cannot create a temporary recording directory: %s\n", pattern.c_str());
+      return 1;
+    }
+    recording_dir = temp_dir = pattern;
+  }
+  if (recording_dir == "off") recording_dir.clear();
+  std::printf("recording files: %s\n", recording_dir.empty() ? "off" : (recording_dir + (temp_dir.empty() ? "" : " (temporary)")).c_str());
   seconds = std::clamp(seconds, 0.5, 120.0);
   warmup = std::clamp(warmup, 0.0, 30.0);
   operator_hz = std::clamp(operator_hz, 0.0, 100.0);
@@ -254,7 +279,7 @@ int main(int argc, char** argv) {
     if (n < 1 || n > 256) continue;
     haptics::server::ServerConfig cfg;
     cfg.port = 0;
-    cfg.recording.dir = "";
+    cfg.recording.dir = recording_dir.empty() ? "" : (std::filesystem::path(recording_dir) / ("n" + std::to_string(n))).string();
     cfg.limits.max_experiments = n + 1;
     cfg.limits.connections = n + 16;
     cfg.limits.connections_per_client = n + 16;  // every client of the bench is 127.0.0.1
@@ -262,13 +287,17 @@ int main(int argc, char** argv) {
     cfg.telemetry.frame_hz = frame_hz;
     cfg.telemetry.sample_hz = sample_hz;
     cfg.realtime.workers = workers;
+    if (ring_records > 0) cfg.realtime.ring_records = ring_records;
     if (max_load >= 0) cfg.realtime.max_load = max_load, cfg.realtime.tick_budget = std::max(cfg.realtime.tick_budget, max_load);
     auto app = std::make_unique<haptics::server::App>(cfg);
     net::io_context server_ioc{1};
     std::shared_ptr<void> listener;
     const unsigned short port = haptics::server::StartListener(server_ioc, *app, listener);
     app->Start();
-    std::thread server_thread([&] { server_ioc.run(); });
+    std::thread server_thread([&] {
+      pthread_setname_np(pthread_self(), "bench-server-io");
+      server_ioc.run();
+    });
 
     app->Handle(Req("POST", "/api/v1/experiments/default/pause"));
     std::vector<std::string> ids;
@@ -301,7 +330,10 @@ int main(int argc, char** argv) {
       op = std::make_shared<OperatorClient>(client_ioc, operator_samples);
       op->Connect(port, "/api/v1/experiments/" + ids[0] + "/stream", sub);
     }
-    std::thread client_thread([&] { client_ioc.run(); });
+    std::thread client_thread([&] {
+      pthread_setname_np(pthread_self(), "bench-clients");
+      client_ioc.run();
+    });
     std::this_thread::sleep_for(std::chrono::duration<double>(warmup));
 
     // Measurement window: deltas of the loop's own counters.
@@ -381,6 +413,9 @@ int main(int argc, char** argv) {
       if (skip_pct > 0.1) missed.push_back("skipped " + std::to_string(skip_pct) + " %");
       if (lat_p99 > 10) missed.push_back("latency p99 " + std::to_string(lat_p99) + " ms");
       if (drops > 0) missed.push_back(std::to_string(drops) + " frames dropped");
+      if (static_cast<double>(samples.frames) < 0.99 * static_cast<double>(expected)) {
+        missed.push_back("frames received " + std::string(frames));
+      }
       target_met = missed.empty();
       for (const auto& m : missed) target_why += (target_why.empty() ? "" : ", ") + m;
     }
@@ -392,9 +427,18 @@ int main(int argc, char** argv) {
     server_ioc.stop();
     server_thread.join();
     app.reset();
+    if (!temp_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::remove_all(cfg.recording.dir, ec);
+    }
+  }
+  if (!temp_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::remove_all(temp_dir, ec);
   }
   if (target_run) {
-    std::printf("%s (N = 256: sim/wall >= 0.999, skipped <= 0.1 %%, newest-row p99 <= 10 ms, no drops)%s%s\n",
+    std::printf("%s (N = 256: sim/wall >= 0.999, skipped <= 0.1 %%, newest-row p99 <= 10 ms, no drops, "
+                "frames received >= 99 %% of expected)%s%s\n",
                 target_met ? "target met" : "target NOT met", target_met ? "" : ": ", target_why.c_str());
   }
   return 0;

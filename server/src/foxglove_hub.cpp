@@ -105,6 +105,24 @@ void FoxgloveHub::Sync(FoxgloveLink& link) {
   link.decimation = std::move(next);
 }
 
+void FoxgloveHub::SampleRates(const std::string& experiment, std::vector<double>& out) {
+  std::uint32_t channel = 0;
+  std::vector<std::shared_ptr<FoxgloveLink>> links;
+  {
+    std::lock_guard lock(mu_);
+    const auto it = channels_.find(experiment);
+    if (it == channels_.end() || links_.empty()) return;
+    channel = it->second.telemetry;
+    links = links_;
+  }
+  for (const auto& link : links) {
+    Sync(*link);
+    for (const auto& [id, d] : link->decimation) {
+      if (d.channel == channel) out.push_back(d.sample_hz);
+    }
+  }
+}
+
 void FoxgloveHub::Publish(const std::string& experiment, const std::vector<TelemetryRecord>& records, double dt,
                           std::int64_t now_ns) {
   std::uint32_t channel = 0;

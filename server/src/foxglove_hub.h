@@ -99,6 +99,9 @@ class FoxgloveHub {
   //! subscription, within each client's wall-clock message budget.
   void Publish(const std::string& experiment, const std::vector<TelemetryRecord>& records, double dt,
                std::int64_t now_ns);
+  //! Publisher: appends to `out` the sample rate [Hz] of every subscription to the
+  //! telemetry of `experiment`.
+  void SampleRates(const std::string& experiment, std::vector<double>& out);
   //! Publisher: `status` (the experiment's status JSON) on its status channel; each
   //! client's copy carries that client's drops. `t` is the simulated time [s].
   void PublishStatus(const std::string& experiment, const nlohmann::json& status, double t);

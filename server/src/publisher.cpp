@@ -4,13 +4,29 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <numeric>
 
 #include "status.h"
 
 namespace haptics::server {
 
+long long PublishGrid(const std::vector<double>& steps, long long max_every) {
+  long long g = 0;  // gcd(0, n) = n
+  for (const double m : steps) {
+    const long long whole = std::llround(m);
+    g = std::gcd(g, whole >= 1 && std::abs(m - static_cast<double>(whole)) <= 1e-9 * m ? whole : 1LL);
+  }
+  max_every = std::max(1LL, max_every);
+  if (g == 0) return max_every;
+  for (long long d = std::min(g, max_every); d > 1; --d) {
+    if (g % d == 0) return d;
+  }
+  return 1;
+}
 
 void Publisher::Start() {
+  writer_.Start();
   thread_ = std::thread([this] {
     pthread_setname_np(pthread_self(), "haptics-pub");
     while (!stop_.load()) {
@@ -43,38 +59,41 @@ void Publisher::PublishOnce(std::int64_t now) {
 }
 
 void Publisher::CloseFiles() {
-  for (auto& entry : files_) {
-    FileState& f = entry.second;
-    f.file->Flush(MonotonicNs());
-    f.recording->SetFileStatus(f.file->ToJson());
-  }
   files_.clear();
+  writer_.Stop();
 }
 
 void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscriber>>& subs, std::int64_t now) {
   Slot& slot = *e.slot;
   const double T = slot.sample_time;
-  RecordingFile* file = nullptr;
+  // 0. The grid the worker publishes on from now: what the consumers take, no more.
+  grid_steps_.clear();
+  for (const auto& s : subs) grid_steps_.push_back(1.0 / (s->sample_hz.load(std::memory_order_relaxed) * T));
+  if (const long long every = e.recording->GridSteps(T); every > 0) grid_steps_.push_back(static_cast<double>(every));
+  rates_.clear();
+  foxglove_.SampleRates(e.id, rates_);
+  for (const double hz : rates_) grid_steps_.push_back(1.0 / (hz * T));
+  slot.publish_every.store(PublishGrid(grid_steps_, std::llround(kMaxPublishGapS / T)), std::memory_order_relaxed);
+
+  FileState* file = nullptr;
   if (!config_.recording.dir.empty()) {
     FileState& f = files_[e.id];
-    if (!f.file) {
-      f.file = std::make_unique<RecordingFile>(std::filesystem::path(config_.recording.dir) / (e.id + ".csv"));
-      f.recording = e.recording;
+    if (!f.sink) {
+      f.sink = writer_.Open(std::filesystem::path(config_.recording.dir) / (e.id + ".csv"), e.recording);
       f.generation = e.recording->generation();
     }
-    file = f.file.get();
+    file = &f;
   }
   on_grid_.clear();
-  // The rows of one run so far go to the file; a new run (reset, clear) restarts it.
+  // The rows of one run so far go to the file (the writer thread's); a new run (reset,
+  // clear) restarts it.
   const auto to_file = [&] {
     if (!file) return;
-    if (auto& f = files_[e.id]; f.generation != e.recording->generation()) {
-      f.generation = e.recording->generation();
-      file->Restart();
-    }
-    file->Append(on_grid_, now);
+    const long long generation = e.recording->generation();
+    const bool restart = file->generation != generation;
+    file->generation = generation;
+    if (restart || !on_grid_.empty()) file->sink->Hand(on_grid_, restart, now);
     on_grid_.clear();
-    if (file->wrote()) e.recording->SetFileStatus(file->ToJson());
   };
   // 1. Drain the ring (lock-free) and record, holding the recording's lock only to append.
   batch_.clear();
@@ -111,7 +130,7 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
   std::int64_t& next_status = foxglove_status_ns_[e.id];
   if (now >= next_status) {
     next_status = now + static_cast<std::int64_t>(1e9 / config_.telemetry.status_hz);
-    foxglove_.PublishStatus(e.id, StatusJson(e), slot.sim_time.load());
+    if (foxglove_.clients() > 0) foxglove_.PublishStatus(e.id, StatusJson(e), slot.sim_time.load());
   }
 
   // 3. Per client: decimate and format, no lock held.

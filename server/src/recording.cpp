@@ -28,11 +28,24 @@ RecordingOptions RecordingChange::AppliedTo(RecordingOptions o) const {
   return o;
 }
 
+namespace {
+
+long long Every(const RecordingOptions& o, double sample_time) {
+  return o.enabled ? std::max(1LL, std::llround(1.0 / (o.sample_hz * sample_time))) : 0;
+}
+
+}  // namespace
+
+long long Recording::GridSteps(double sample_time) const {
+  std::lock_guard lock(mu_);
+  return Every(options_, sample_time);
+}
+
 void Recording::AppendFromPublisher(const std::vector<TelemetryRecord>& rows, double sample_time,
                                     std::vector<TelemetryRecord>* on_grid) {
   std::lock_guard lock(mu_);
   if (!options_.enabled) return;
-  const long long every = std::max(1LL, std::llround(1.0 / (options_.sample_hz * sample_time)));
+  const long long every = Every(options_, sample_time);
   for (const TelemetryRecord& r : rows) {
     if (std::llround(r.t / sample_time) % every != 0) continue;
     if (on_grid) on_grid->push_back(r);
@@ -102,9 +115,12 @@ nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long
   const long long recording = max_rows * static_cast<long long>(sizeof(TelemetryRecord));
   // RtRecord: a TelemetryRecord and its step's monotonic time.
   const long long ring = ring_records * static_cast<long long>(sizeof(TelemetryRecord) + sizeof(std::int64_t));
-  // The file's buffer is written once it holds kFlushBytes, after one publisher pass
-  // (at most a ring's worth of rows).
-  const long long file_buffer = static_cast<long long>(RecordingFile::kFlushBytes) + ring_records * kCsvRowBytes;
+  // The file's sink holds at most kHardPendingRows rows and one publisher pass (a
+  // ring's worth) waiting, and as many being written (RecordingSink); the file's buffer
+  // is written once it holds kFlushBytes, after one drain of them.
+  const long long handover_rows = static_cast<long long>(RecordingSink::kHardPendingRows) + ring_records;
+  const long long file_buffer = static_cast<long long>(RecordingFile::kFlushBytes) + handover_rows * kCsvRowBytes +
+                                2 * handover_rows * static_cast<long long>(sizeof(TelemetryRecord));
   // Per client: frames queued in the session and in transit (each bounded by
   // ws_queue_bytes), and the frame being built (JSON: a CSV-sized row; binary: less).
   const long long per_client = 2 * queue_bytes + frame_rows * kCsvRowBytes;

@@ -49,6 +49,8 @@ class Recording {
   //! `on_grid` receives all of those while the recording is enabled, full or not (the file's rows).
   void AppendFromPublisher(const std::vector<TelemetryRecord>& rows, double sample_time,
                            std::vector<TelemetryRecord>* on_grid = nullptr);
+  //! The grid it records on: every this many steps of sample time T [s], or 0 while disabled.
+  long long GridSteps(double sample_time) const;
   //! New options; rows beyond a smaller max_rows are dropped; `clear` empties it.
   void Apply(const RecordingOptions& options, bool clear);
   void Clear();

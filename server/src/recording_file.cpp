@@ -1,12 +1,17 @@
 #include "recording_file.h"
 
 #include <fcntl.h>
+#include <pthread.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 
 #include "recording_csv.h"
+#include "rt_loop.h"
 
 namespace haptics::server {
 
@@ -90,6 +95,103 @@ nlohmann::json RecordingFile::ToJson() const {
           {"bytes", bytes_},
           {"flush_interval_s", static_cast<double>(kFlushInterval) * 1e-9},
           {"error", error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(error_)}};
+}
+
+void RecordingSink::Hand(const std::vector<TelemetryRecord>& rows, bool restart, std::int64_t now_ns) {
+  std::size_t waiting;
+  bool overdue;
+  {
+    std::lock_guard lock(mu_);
+    if (restart) pending_.clear(), restart_ = true;
+    if (pending_.empty()) pending_since_ns_ = now_ns;
+    pending_.insert(pending_.end(), rows.begin(), rows.end());
+    waiting = pending_.size();
+    overdue = waiting > 0 && (waiting >= kMaxPendingRows || now_ns - pending_since_ns_ >= kMaxPendingNs);
+  }
+  if (!overdue) return;
+  // The writer is behind: write them here, unless it is writing this file right now (it
+  // takes them next round); past kHardPendingRows wait for it.
+  std::unique_lock file_lock(file_mu_, std::defer_lock);
+  if (waiting >= kHardPendingRows) {
+    file_lock.lock();
+  } else if (!file_lock.try_lock()) {
+    return;
+  }
+  DrainLocked(now_ns, false);
+}
+
+void RecordingSink::Drain(std::int64_t now_ns, bool flush) {
+  std::lock_guard file_lock(file_mu_);
+  DrainLocked(now_ns, flush);
+}
+
+void RecordingSink::DrainLocked(std::int64_t now_ns, bool flush) {
+  bool restart;
+  {
+    std::lock_guard lock(mu_);
+    taken_.swap(pending_);
+    restart = std::exchange(restart_, false);
+  }
+  if (restart) file_.Restart();
+  file_.Append(taken_, now_ns);
+  taken_.clear();
+  if (flush) file_.Flush(now_ns);
+  if (file_.wrote()) recording_->SetFileStatus(file_.ToJson());
+}
+
+std::shared_ptr<RecordingSink> RecordingWriter::Open(std::filesystem::path path, std::shared_ptr<Recording> recording) {
+  auto sink = std::make_shared<RecordingSink>(std::move(path), std::move(recording));
+  std::lock_guard lock(mu_);
+  sinks_.push_back(sink);
+  return sink;
+}
+
+void RecordingWriter::Start() {
+  if (thread_.joinable()) return;
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "haptics-rec");
+    // Below the publisher: on a loaded machine the telemetry path gets the CPU first.
+    setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), getpriority(PRIO_PROCESS, 0) + kWriterNice);
+    std::unique_lock lock(mu_);
+    while (!stop_) {
+      lock.unlock();
+      Round(MonotonicNs(), false);
+      lock.lock();
+      wake_.wait_for(lock, std::chrono::nanoseconds(kRoundNs), [this] { return stop_; });
+    }
+  });
+}
+
+void RecordingWriter::Stop() {
+  {
+    std::lock_guard lock(mu_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  Round(MonotonicNs(), true);
+  std::lock_guard lock(mu_);
+  sinks_.clear();  // closes the files (what waited is written)
+}
+
+void RecordingWriter::Round(std::int64_t now_ns, bool flush) {
+  {
+    std::lock_guard lock(mu_);
+    round_ = sinks_;
+  }
+  for (const auto& sink : round_) sink->Drain(now_ns, flush);
+  round_.clear();
+  // A sink only the writer holds is done (its experiment is gone, its last rows drained
+  // above: the publisher hands nothing more): written out and closed.
+  std::lock_guard lock(mu_);
+  for (auto it = sinks_.begin(); it != sinks_.end();) {
+    if (it->use_count() == 1) {
+      (*it)->Drain(now_ns, true);
+      it = sinks_.erase(it);
+    } else {
+      ++it;
+    }
+  }
 }
 
 }  // namespace haptics::server

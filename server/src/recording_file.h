@@ -1,12 +1,22 @@
 // An experiment's recording streamed to disk while it runs: `<dir>/<id>.csv`, the CSV
 // of recording_csv.h (header, then one row per recorded sample), append-only.
 //
-// The publisher (never the real-time thread) formats the rows the recording takes into
-// a buffer and writes the buffer to the file (write(2)) at least every kFlushInterval,
-// or sooner when it holds kFlushBytes. What a write(2) has handed to the kernel
-// survives a SIGKILL of the server (the page cache outlives the process; a power loss
-// is another matter: no fsync), so after a crash the file holds every row up to the
-// last flush, at most kFlushInterval old, and at most one cut line at its end.
+// The publisher hands the rows the recording takes to the file's sink
+// (RecordingSink); the writer thread (RecordingWriter, never the real-time thread nor
+// the publisher while it keeps up) formats them into a buffer and writes the buffer
+// to the file (write(2)) at least every kFlushInterval, or sooner when it holds
+// kFlushBytes. What a write(2) has handed to the kernel survives a SIGKILL of the
+// server (the page cache outlives the process; a power loss is another matter: no
+// fsync), so after a crash the file holds every row up to the last flush, and at most
+// one cut line at its end. A row waits at most kMaxPendingNs in the sink (beyond it,
+// or beyond kMaxPendingRows, the publisher writes the rows itself: a starved writer
+// delays telemetry, never loses rows or grows memory), then at most kFlushInterval in
+// the buffer: after a crash the file lacks at most the last kFlushInterval +
+// kMaxPendingNs of rows.
+//
+// The writer runs at a lower CPU priority than the publisher (nice +kWriterNice): the
+// CSV text costs about 1 µs a row (23 shortest round-trip numbers), 0.26 s/s at
+// 256 experiments × 1 kHz, and on a loaded machine the telemetry frames go first.
 //
 // The file holds the current run: a reset or a recording clear starts it again; a file
 // left by an earlier server (a crash, or a stop) is kept, renamed `<id>.<n>.csv`. Its
@@ -14,13 +24,18 @@
 // stays bounded, the file grows (about 400 bytes per row).
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "haptics/telemetry.h"
+#include "recording.h"
 
 namespace haptics::server {
 
@@ -35,15 +50,15 @@ class RecordingFile {
   RecordingFile(const RecordingFile&) = delete;
   RecordingFile& operator=(const RecordingFile&) = delete;
 
-  //! Publisher: buffers `rows`; writes the buffer when due (now_ns: CLOCK_MONOTONIC).
+  //! Buffers `rows`; writes the buffer when due (now_ns: CLOCK_MONOTONIC).
   void Append(const std::vector<TelemetryRecord>& rows, std::int64_t now_ns);
-  //! Publisher: a new run: empties the file (header only).
+  //! A new run: empties the file (header only).
   void Restart();
   //! Writes what is buffered.
   void Flush(std::int64_t now_ns);
 
-  //! {"path", "rows", "bytes", "flush_interval_s", "error"} (the publisher hands it to
-  //! the recording after each write: Recording::SetFileStatus).
+  //! {"path", "rows", "bytes", "flush_interval_s", "error"} (the sink hands it to the
+  //! recording after each write: Recording::SetFileStatus).
   nlohmann::json ToJson() const;
   bool wrote() const { return wrote_; }  //!< a write happened since the last ToJson
   const std::filesystem::path& path() const { return path_; }
@@ -58,6 +73,68 @@ class RecordingFile {
   std::int64_t last_write_ns_ = 0;
   std::string error_;  //!< the first write error; writing stops then
   mutable bool wrote_ = true;
+};
+
+//! One experiment's file between the publisher and the writer thread.
+class RecordingSink {
+ public:
+  static constexpr std::size_t kMaxPendingRows = 1024;       //!< rows waiting for the writer, at most
+  static constexpr std::int64_t kMaxPendingNs = 50'000'000;  //!< [ns] a row waits for the writer, at most
+  static constexpr std::size_t kHardPendingRows = 4 * kMaxPendingRows;  //!< then the publisher waits for the writer
+
+  //! Opens the file (RecordingFile); `recording` shows its status.
+  RecordingSink(std::filesystem::path path, std::shared_ptr<Recording> recording)
+      : file_(std::move(path)), recording_(std::move(recording)) {}
+
+  //! Publisher: the next rows of the file, in order; `restart`: a new run begins with
+  //! them (rows still waiting belong to the old one and are dropped with it). Past the
+  //! bounds (kMaxPendingRows, kMaxPendingNs) it writes them itself (Drain) unless the
+  //! writer is writing this file at that moment; past kHardPendingRows it waits for that.
+  void Hand(const std::vector<TelemetryRecord>& rows, bool restart, std::int64_t now_ns);
+  //! Writer (or the publisher, past the bounds): formats and buffers what waits,
+  //! writes when due (`flush`: now), and shows the file's status in the recording.
+  void Drain(std::int64_t now_ns, bool flush = false);
+
+ private:
+  void DrainLocked(std::int64_t now_ns, bool flush);  //!< file_mu_ held
+
+  std::mutex file_mu_;  //!< one drain at a time, so rows reach the file in order
+  RecordingFile file_;
+  std::vector<TelemetryRecord> taken_;  //!< under file_mu_: the rows being written (capacity kept)
+  std::shared_ptr<Recording> recording_;
+  std::mutex mu_;  //!< guards the three below (held only to hand over)
+  std::vector<TelemetryRecord> pending_;  //!< rows waiting for the writer (capacity kept)
+  bool restart_ = false;
+  std::int64_t pending_since_ns_ = 0;  //!< when the oldest waiting row was handed over
+};
+
+//! The writer thread of every recording file: drains each sink every kRoundNs.
+class RecordingWriter {
+ public:
+  static constexpr std::int64_t kRoundNs = 10'000'000;  //!< [ns] between rounds
+  static constexpr int kWriterNice = 5;                  //!< its nice value above the server's
+
+  RecordingWriter() = default;
+  ~RecordingWriter() { Stop(); }
+  RecordingWriter(const RecordingWriter&) = delete;
+  RecordingWriter& operator=(const RecordingWriter&) = delete;
+
+  //! Publisher: a new file (`path`; an existing one is kept as `<stem>.<n>.csv`). The
+  //! writer closes it once the caller has let go of the sink and what waits is written.
+  std::shared_ptr<RecordingSink> Open(std::filesystem::path path, std::shared_ptr<Recording> recording);
+  void Start();
+  //! Stops the thread (idempotent), then writes what waits in every sink and closes the files.
+  void Stop();
+
+ private:
+  void Round(std::int64_t now_ns, bool flush);
+
+  std::mutex mu_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  std::vector<std::shared_ptr<RecordingSink>> sinks_;  //!< guarded by mu_
+  std::vector<std::shared_ptr<RecordingSink>> round_;  //!< the writer's copy (capacity kept)
+  std::thread thread_;
 };
 
 }  // namespace haptics::server

@@ -209,12 +209,16 @@ void RtWorker::StepSlotFromRT(Slot& s, std::int64_t now, std::int64_t budget_end
   }
   std::int64_t t0 = now;
   long long done = 0;
+  const long long every = std::max(1LL, s.publish_every.load(std::memory_order_relaxed));
   while (!s.exp->faulted() && t0 < budget_end && (steps < 0 || done < steps)) {
     const TelemetryRecord& r = s.exp->Step();
     if (s.exp->faulted()) break;  // the step was discarded; nothing to publish
     const std::int64_t t1 = MonotonicNs();
     st.step_ns.AddFromRT(t1 - t0);
-    if (!s.ring.push(RtRecord{r, t1})) AddRelaxed<long long>(st.ring_drops, 1);
+    // The record is step n's (r.t = n·T); the state has counted it (step = n + 1).
+    if ((s.exp->state().step - 1) % every == 0 && !s.ring.push(RtRecord{r, t1})) {
+      AddRelaxed<long long>(st.ring_drops, 1);
+    }
     t0 = t1;
     ++done;
   }

@@ -97,7 +97,11 @@ struct Slot {
 
   Experiment* exp;  //!< owned; swapped by kReplaceExperiment (the old one comes back)
   const double sample_time;  //!< T [s], for readers (exp belongs to the real-time thread)
-  boost::lockfree::spsc_queue<RtRecord> ring;  //!< RT → publisher, full rate
+  boost::lockfree::spsc_queue<RtRecord> ring;  //!< RT → publisher: the steps on the publish grid
+  //! The publish grid: the worker pushes the record of step n when n % publish_every == 0.
+  //! The publisher sets it (PublishGrid, publisher.h) to the coarsest grid that still
+  //! holds every row its consumers take, so steps nobody reads never cross the ring.
+  std::atomic<long long> publish_every{1};
   SlotStats stats;
   std::atomic<bool> running{false};     //!< mirror of the RT state for readers
   std::atomic<double> sim_time{0};      //!< mirror of exp->time() for readers [s]

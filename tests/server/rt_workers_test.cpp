@@ -1,9 +1,13 @@
 // The real-time workers, placement and the live-input path, without sockets: counts,
 // order and bit-identity only (timings belong to the load benchmark).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <numeric>
 #include <thread>
@@ -12,6 +16,7 @@
 #include "foxglove_hub.h"
 #include "haptics/config.h"
 #include "publisher.h"
+#include "recording_file.h"
 #include "rt_loop.h"
 
 namespace haptics::server {
@@ -325,6 +330,163 @@ TEST(LiveInput, TimingRule) {
   EXPECT_EQ(LiveInputTiming(applied, 0, false, 0), LiveTiming::kHold);    // no rows
   EXPECT_EQ(LiveInputTiming(applied, 0, true, 500), LiveTiming::kNow);
   EXPECT_EQ(LiveInputTiming(applied, 1, true, 500), LiveTiming::kAsDue);  // already shown
+}
+
+
+// ---- The publish grid: the workers push only the steps some consumer takes.
+
+TEST(PublishGrid, TheCoarsestGridThatHoldsEveryConsumersRows) {
+  const long long cap = 100;  // 10 ms at T = 0.1 ms
+  const double T = 1e-4;
+  EXPECT_EQ(PublishGrid({1 / (1000 * T)}, cap), 10);                  // 1 kHz rows
+  EXPECT_EQ(PublishGrid({1 / (1000 * T), 1 / (500 * T)}, cap), 10);   // 1 kHz and 500 Hz: gcd(10, 20)
+  EXPECT_EQ(PublishGrid({1 / (400 * T), 1 / (250 * T)}, cap), 5);     // gcd(25, 40)
+  EXPECT_EQ(PublishGrid({1 / (1000 * T), 1 / (3000 * T)}, cap), 1);   // 3.33 steps: every step
+  EXPECT_EQ(PublishGrid({1 / (10000 * T)}, cap), 1);                  // full rate
+  EXPECT_EQ(PublishGrid({1 / (20000 * T)}, cap), 1);                  // above full rate
+  EXPECT_EQ(PublishGrid({}, cap), cap);                               // nobody: the longest gap
+  EXPECT_EQ(PublishGrid({1 / (1 * T)}, cap), 100);                    // 10000 steps: its largest divisor <= cap
+  EXPECT_EQ(PublishGrid({1 / (7 * T)}, cap), 1);                      // 1428.57 steps
+  EXPECT_EQ(PublishGrid({30000}, cap), 100);
+  EXPECT_EQ(PublishGrid({997}, cap), 1);                              // a prime above the cap
+  EXPECT_EQ(PublishGrid({10}, 0), 1);
+}
+
+TEST(PublishGrid, TheRowsAClientAndTheRecordingGetAreTheCoresOnTheirGrid) {
+  ServerConfig config;
+  config.recording.dir = "";
+  RtLoop rt{Options(2)};
+  Experiments reg{config, rt};
+  FoxgloveHub hub;
+  Publisher pub{reg, config, hub};
+  reg.Create(CreateRequest{.id = "grid"});
+  auto sub = std::make_shared<Subscriber>();
+  sub->sample_hz = 500;   // every 20 steps; the recording (1 kHz) every 10: grid 10
+  sub->frame_hz = 1000;
+  sub->frame = TelemetryFrameBuilder(TelemetryFormat::kBinary64);
+  std::mutex mu;
+  std::vector<double> client_t;
+  sub->send = [&](std::shared_ptr<const std::string> f, bool telemetry, int rows) {
+    sub->transit_frames -= 1;
+    sub->transit_bytes -= static_cast<std::int64_t>(f->size());
+    if (!telemetry) return;
+    const std::size_t header = BinaryHeaderBytes(4);  // "grid"
+    std::lock_guard lock(mu);
+    for (int i = 0; i < rows; ++i) {
+      double t;
+      std::memcpy(&t, f->data() + header + 8 * static_cast<std::size_t>(i), 8);  // column t first
+      client_t.push_back(t);
+    }
+  };
+  reg.Subscribe("grid", sub);
+  rt.Start();
+  Slot* slot = nullptr;
+  for (const auto& [e, subs] : reg.SnapshotAll()) {
+    if (e->id == "grid") slot = e->slot.get();
+  }
+  ASSERT_NE(slot, nullptr);
+  std::shared_ptr<Recording> recording;
+  for (const auto& [e, subs] : reg.SnapshotAll()) {
+    if (e->id == "grid") recording = e->recording;
+  }
+  for (int i = 0; i < 400 && recording->info().rows < 300; ++i) pub.PublishOnce(MonotonicNs()), SleepMs(2);
+  EXPECT_EQ(slot->publish_every.load(), 10);
+  rt.Stop();
+  reg.DrainReturned();
+  // Independent reference: the core stepped directly; the recording holds steps 0, 10, 20, ...
+  const auto rows = recording->Rows();
+  ASSERT_GE(rows.size(), 300u);
+  Experiment direct(LoadExperimentConfig(DefaultConfigJson()));
+  std::vector<TelemetryValues> expected;
+  for (std::size_t k = 0; expected.size() < rows.size(); ++k) {
+    const TelemetryValues v = ToValues(direct.Step());
+    if (k % 10 == 0) expected.push_back(v);
+  }
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const TelemetryValues v = ToValues(rows[i]);
+    ASSERT_EQ(std::memcmp(v.data(), expected[i].data(), sizeof v), 0) << "row " << i;
+  }
+  // The client's rows: 20 steps apart, each on the grid, none missing.
+  std::lock_guard lock(mu);
+  ASSERT_GT(client_t.size(), 100u);
+  for (std::size_t i = 1; i < client_t.size(); ++i) {
+    ASSERT_EQ(std::llround((client_t[i] - client_t[i - 1]) / 1e-4), 20) << "row " << i;
+    ASSERT_EQ(std::llround(client_t[i] / 1e-4) % 10, 0);
+  }
+}
+
+// ---- Recording files: the writer thread keeps every row, in order.
+
+std::vector<std::string> FileLines(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+std::string CsvLine(const TelemetryRecord& r) {
+  std::string s;
+  AppendCsvRow(s, r);
+  s.pop_back();  // '\n'
+  return s;
+}
+
+TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
+  const auto dir = std::filesystem::temp_directory_path() / ("haptics-writer-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  auto recording = std::make_shared<Recording>(RecordingOptions{});
+  std::vector<std::string> expected;
+  {
+    RecordingWriter writer;
+    writer.Start();
+    auto sink = writer.Open(dir / "a.csv", recording);
+    std::vector<TelemetryRecord> rows;
+    long long n = 0;
+    for (int pass = 0; pass < 3000; ++pass) {  // uneven batches, some while the writer drains
+      rows.clear();
+      for (int k = 0; k < pass % 7; ++k) {
+        TelemetryRecord r;
+        r.t = static_cast<double>(n) * 1e-3;
+        r.x_m = std::sin(static_cast<double>(n));
+        ++n;
+        rows.push_back(r);
+        expected.push_back(CsvLine(r));
+      }
+      sink->Hand(rows, false, MonotonicNs());
+      if (pass % 100 == 0) SleepMs(1);
+    }
+    writer.Stop();  // writes what waits and closes the file
+  }
+  const auto lines = FileLines(dir / "a.csv");
+  ASSERT_EQ(lines.size(), expected.size() + 1);
+  EXPECT_EQ(lines[0] + "\n", CsvHeader());
+  for (std::size_t i = 0; i < expected.size(); ++i) ASSERT_EQ(lines[i + 1], expected[i]) << "row " << i;
+  EXPECT_EQ(recording->ToJson()["file"]["rows"], static_cast<long long>(expected.size()));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RecordingWriter, ARestartDropsTheOldRunAndAStarvedWriterIsStoodInFor) {
+  const auto dir = std::filesystem::temp_directory_path() / ("haptics-writer-r-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  auto recording = std::make_shared<Recording>(RecordingOptions{});
+  RecordingWriter writer;  // never started: the publisher writes past the bounds itself
+  auto sink = writer.Open(dir / "b.csv", recording);
+  TelemetryRecord r;
+  std::vector<TelemetryRecord> rows(10, r);
+  sink->Hand(rows, false, 0);
+  rows.assign(1, r);
+  rows[0].t = 42;
+  sink->Hand(rows, true, 1);  // a new run: the 10 waiting rows go with the old one
+  std::vector<TelemetryRecord> many(RecordingSink::kMaxPendingRows, r);
+  sink->Hand(many, false, 2);  // past kMaxPendingRows: written here, with no writer running
+  const auto before_stop = recording->ToJson()["file"];
+  ASSERT_TRUE(before_stop.is_object());
+  EXPECT_EQ(before_stop["rows"], static_cast<long long>(1 + many.size()));
+  writer.Stop();
+  const auto lines = FileLines(dir / "b.csv");
+  ASSERT_EQ(lines.size(), 2 + many.size());
+  EXPECT_EQ(lines[1], CsvLine(rows[0]));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
