@@ -105,16 +105,19 @@ void FoxgloveHub::Sync(FoxgloveLink& link) {
   link.decimation = std::move(next);
 }
 
+std::uint32_t FoxgloveHub::ChannelLinks(const std::string& experiment, bool status,
+                                        std::vector<std::shared_ptr<FoxgloveLink>>& links) {
+  std::lock_guard lock(mu_);
+  const auto it = channels_.find(experiment);
+  if (it == channels_.end() || links_.empty()) return 0;
+  links = links_;
+  return status ? it->second.status : it->second.telemetry;
+}
+
 void FoxgloveHub::SampleRates(const std::string& experiment, std::vector<double>& out) {
-  std::uint32_t channel = 0;
   std::vector<std::shared_ptr<FoxgloveLink>> links;
-  {
-    std::lock_guard lock(mu_);
-    const auto it = channels_.find(experiment);
-    if (it == channels_.end() || links_.empty()) return;
-    channel = it->second.telemetry;
-    links = links_;
-  }
+  const std::uint32_t channel = ChannelLinks(experiment, false, links);
+  if (channel == 0) return;
   for (const auto& link : links) {
     Sync(*link);
     for (const auto& [id, d] : link->decimation) {
@@ -125,15 +128,9 @@ void FoxgloveHub::SampleRates(const std::string& experiment, std::vector<double>
 
 void FoxgloveHub::Publish(const std::string& experiment, const std::vector<TelemetryRecord>& records, double dt,
                           std::int64_t now_ns) {
-  std::uint32_t channel = 0;
   std::vector<std::shared_ptr<FoxgloveLink>> links;
-  {
-    std::lock_guard lock(mu_);
-    const auto it = channels_.find(experiment);
-    if (it == channels_.end() || links_.empty()) return;
-    channel = it->second.telemetry;
-    links = links_;
-  }
+  const std::uint32_t channel = ChannelLinks(experiment, false, links);
+  if (channel == 0) return;
   // The (link, subscription) pairs on this channel.
   struct Target {
     FoxgloveLink* link;
@@ -188,15 +185,9 @@ void FoxgloveHub::Publish(const std::string& experiment, const std::vector<Telem
 }
 
 void FoxgloveHub::PublishStatus(const std::string& experiment, const nlohmann::json& status, double t) {
-  std::uint32_t channel = 0;
   std::vector<std::shared_ptr<FoxgloveLink>> links;
-  {
-    std::lock_guard lock(mu_);
-    const auto it = channels_.find(experiment);
-    if (it == channels_.end() || links_.empty()) return;
-    channel = it->second.status;
-    links = links_;
-  }
+  const std::uint32_t channel = ChannelLinks(experiment, true, links);
+  if (channel == 0) return;
   for (const auto& link : links) {
     Sync(*link);
     for (const auto& [id, d] : link->decimation) {

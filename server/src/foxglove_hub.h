@@ -113,6 +113,9 @@ class FoxgloveHub {
     std::uint32_t telemetry, status;
   };
   std::vector<std::shared_ptr<FoxgloveLink>> Links() const;
+  //! The id of `experiment`'s telemetry (or status) channel, and the clients copied under
+  //! the lock into `links`; 0 (and `links` empty) when it has no channel or no client.
+  std::uint32_t ChannelLinks(const std::string& experiment, bool status, std::vector<std::shared_ptr<FoxgloveLink>>& links);
   static void Sync(FoxgloveLink& link);
 
   mutable std::mutex mu_;
