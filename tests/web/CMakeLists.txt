@@ -14,31 +14,26 @@ else()
   set_tests_properties(web_dashboard PROPERTIES TIMEOUT 200 LABELS web)
 endif()
 
+# browser_test(NAME FILE TIMEOUT): `node FILE <haptic-server> <repo root>`, labelled web.
+function(browser_test name file timeout)
+  if(NODE_EXECUTABLE AND TARGET haptic-server)
+    add_test(NAME ${name}
+             COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${file} $<TARGET_FILE:haptic-server> ${PROJECT_SOURCE_DIR}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS web)
+  endif()
+endfunction()
+
 # The effective configuration in the dashboard: shown complete, "Apply" sends only edits.
-if(NODE_EXECUTABLE AND TARGET haptic-server)
-  add_test(NAME web_effective_config
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/effective_config.test.mjs $<TARGET_FILE:haptic-server> ${PROJECT_SOURCE_DIR}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(web_effective_config PROPERTIES TIMEOUT 150 LABELS web)
-endif()
+browser_test(web_effective_config effective_config.test.mjs 150)
 
 # Re-identification through the dashboard: gel, then steel, sponge and the memorized
 # network applied to the running default experiment, scored on the k_nn the page shows.
-if(NODE_EXECUTABLE AND TARGET haptic-server)
-  add_test(NAME web_reidentify
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reidentify.test.mjs $<TARGET_FILE:haptic-server> ${PROJECT_SOURCE_DIR}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(web_reidentify PROPERTIES TIMEOUT 180 LABELS web)
-endif()
+browser_test(web_reidentify reidentify.test.mjs 180)
 
 # The sweeps page: a sweep job from the page, its table and chart against the job's
 # result, bad grids refused next to their field, cancel, ?job=ID.
-if(NODE_EXECUTABLE AND TARGET haptic-server)
-  add_test(NAME web_sweeps
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweeps.test.mjs $<TARGET_FILE:haptic-server> ${PROJECT_SOURCE_DIR}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(web_sweeps PROPERTIES TIMEOUT 150 LABELS web)
-endif()
+browser_test(web_sweeps sweeps.test.mjs 150)
 
 # The paper's figures: the Paper view through a reproduction job (paper.test.mjs), and
 # the offline report.html of `hapticsim reproduce --figures` from file:// with no
