@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -159,6 +161,50 @@ TEST(Rls, StepThatWouldOverflowKeepsTheLastGoodFit) {
   EXPECT_EQ(fit.residual_var, 0.0);
   RlsStep(moved, phi, std::numeric_limits<double>::quiet_NaN(), p);  // a non-finite force too
   EXPECT_EQ(moved.updates, 1);
+}
+
+// RlsStep updates P's upper triangle with two reciprocals; the textbook form divides and
+// symmetrizes. Over 5 s of noisy data, step by step from the same fit, the two agree to
+// rounding: θ and P within 1e-12 relative after each step, and the 5-s runs within 1e-9
+// (the recursion is contractive: rounding does not grow).
+TEST(Rls, StepMatchesTheTextbookForm) {
+  const RlsParams p;
+  const auto textbook = [&p](RlsFit& fit, const Eigen::Vector3d& phi, double y) {
+    const Eigen::Vector3d pphi = fit.covariance * phi;
+    const Eigen::Vector3d gain = pphi / (p.forgetting + phi.dot(pphi));
+    const double error = y - phi.dot(fit.theta);
+    Eigen::Matrix3d covariance = (fit.covariance - gain * pphi.transpose()) / p.forgetting;
+    covariance = 0.5 * (covariance + covariance.transpose());
+    const double cap = 3.0 * p.initial_variance;
+    if (covariance.trace() > cap) covariance *= cap / covariance.trace();
+    fit.theta += gain * error;
+    fit.covariance = covariance;
+    fit.residual_var += (error * error - fit.residual_var) / p.residual_samples;
+    ++fit.updates;
+  };
+  const auto relative = [](const auto& a, const auto& b) { return (a - b).norm() / b.norm(); };
+  const Excitation ex;
+  RlsFit fast = InitialFit(p), slow = InitialFit(p);
+  std::uint64_t z = 7;
+  double worst_step = 0.0;
+  for (int n = 0; n < 50000; ++n) {
+    z = z * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double t = n * kT, noise = 0.1 * (static_cast<double>(z >> 11) * 0x1.0p-53 - 0.5);
+    const Eigen::Vector3d phi((ex.x(t) - ex.x0) / p.position_scale, ex.v(t) / p.velocity_scale, 1.0);
+    const double y = 6000.0 * (ex.x(t) - ex.x0) + 15.0 * ex.v(t) + noise;
+    RlsFit one = slow;  // one step of each from the same fit
+    RlsStep(one, phi, y, p);
+    textbook(slow, phi, y);
+    worst_step = std::max({worst_step, relative(one.theta, slow.theta), relative(one.covariance, slow.covariance)});
+    RlsStep(fast, phi, y, p);
+    EXPECT_EQ(one.covariance, one.covariance.transpose());  // exactly symmetric
+  }
+  EXPECT_LT(worst_step, 1e-12);
+  EXPECT_LT(relative(fast.theta, slow.theta), 1e-9);
+  EXPECT_LT(relative(fast.covariance, slow.covariance), 1e-9);
+  EXPECT_EQ(fast.updates, slow.updates);
+  std::printf("RlsStep against the textbook form: worst one-step relative difference %.2e; after 5 s: theta %.2e, P %.2e\n",
+              worst_step, relative(fast.theta, slow.theta), relative(fast.covariance, slow.covariance));
 }
 
 TEST(Rls, RejectsBadParamsNamingThePath) {

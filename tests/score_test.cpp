@@ -102,9 +102,22 @@ TEST(ScoreRun, BandsScoreTheirOwnSamples) {
   EXPECT_DOUBLE_EQ(s.bands[1].p_lo, 2e-3);
 }
 
+// A band's time to identify counts its own samples: shallow (0.5-1 s) 20 % off until
+// 0.7 s, deep (1-1.5 s) 30 % off until 1.3 s; within 2 % otherwise. From first contact
+// at 0.5 s: 0.2 s and 0.8 s, and the whole run 0.8 s.
+TEST(ScoreRun, BandsHaveTheirOwnTimeToIdentify) {
+  auto records = Synthetic(
+      1500, [](int i) { return i < 700 ? 0.2 : i >= 1000 && i < 1300 ? 0.3 : 0.02; }, [](int) { return true; });
+  for (int i = 1000; i < 1500; ++i) records[i].p = 3e-3;
+  const RunScore s = ScoreRun(records, BandSpec{{2e-3}, false});
+  ASSERT_EQ(s.bands.size(), 2u);
+  EXPECT_NEAR(s.bands[0].k.smnn.t_identify_s, 0.2, 1e-12);
+  EXPECT_NEAR(s.bands[1].k.smnn.t_identify_s, 0.8, 1e-12);
+  EXPECT_NEAR(s.k.smnn.t_identify_s, 0.8, 1e-12);
+}
+
 // One band is all contact: its figures are the whole run's and those of the first band
-// of a split whose second band is empty (the general path); like every band, it has no
-// time to identify of its own.
+// of a split whose second band is empty (the general path).
 TEST(ScoreRun, OneBandIsAllContact) {
   const auto records = Synthetic(1500, [](int i) { return 0.001 * (i % 300); }, [](int i) { return i % 4 != 0; });
   const RunScore one = ScoreRun(records);
@@ -114,7 +127,7 @@ TEST(ScoreRun, OneBandIsAllContact) {
   EXPECT_EQ(split.bands[1].k.smnn.contact, 0);
   for (Estimator e : kEstimators) {
     EXPECT_EQ(ToJson(one.bands[0].k[e]).dump(), ToJson(split.bands[0].k[e]).dump()) << EstimatorName(e);
-    EXPECT_EQ(one.bands[0].k[e].t_identify_s, 0.0) << EstimatorName(e);
+    EXPECT_EQ(one.bands[0].k[e].t_identify_s, one.k[e].t_identify_s) << EstimatorName(e);
   }
   EXPECT_EQ(one.bands[0].k.smnn.k_err_p90, one.k.smnn.k_err_p90);
   EXPECT_GT(one.k.smnn.t_identify_s, 0.0);
@@ -122,8 +135,8 @@ TEST(ScoreRun, OneBandIsAllContact) {
   EXPECT_EQ(one.bands[0].p_hi, 1e-3);
 }
 
-// Buffers left by another, longer run (other bands, other errors) score a run exactly
-// as fresh ones do.
+// A scorer Reset after another, longer run (other bands, other errors) scores a run
+// exactly as a fresh one does.
 TEST(ScoreRun, ReusedBuffersScoreLikeFreshOnes) {
   auto longer = Synthetic(3000, [](int i) { return 0.001 * (i % 400); }, [](int i) { return i % 3 != 0; });
   for (int i = 0; i < 3000; ++i) longer[i].p = longer[i].t >= 0.5 ? 1e-3 + 1e-6 * (i % 700) : 0.0;
@@ -134,11 +147,13 @@ TEST(ScoreRun, ReusedBuffersScoreLikeFreshOnes) {
     shorter[i].k_true *= 1.0 + i / 1500.0;  // a stiffening material, errors unchanged
     shorter[i].k_nn *= 1.0 + i / 1500.0;
   }
-  ScoreBuffers buffers;
-  EXPECT_EQ(ToJson(ScoreRun(longer, BandSpec{{}, true}, {}, buffers)).dump(),
-            ToJson(ScoreRun(longer, BandSpec{{}, true})).dump());
+  RunScorer scorer;
+  for (const TelemetryRecord& r : longer) scorer.Add(r);
+  EXPECT_EQ(ToJson(scorer.Finish(BandSpec{{}, true})).dump(), ToJson(ScoreRun(longer, BandSpec{{}, true})).dump());
   const RunScore fresh = ScoreRun(shorter, BandSpec{{2e-3}, false});
-  const RunScore reused = ScoreRun(shorter, BandSpec{{2e-3}, false}, {}, buffers);
+  scorer.Reset();
+  for (const TelemetryRecord& r : shorter) scorer.Add(r);
+  const RunScore reused = scorer.Finish(BandSpec{{2e-3}, false});
   EXPECT_EQ(ToJson(reused).dump(), ToJson(fresh).dump());
   ASSERT_EQ(reused.bands.size(), 2u);
   EXPECT_EQ(reused.k.smnn.contact, 950);

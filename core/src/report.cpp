@@ -1,7 +1,5 @@
 #include "haptics/report.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <cmath>
@@ -12,42 +10,30 @@
 #include "haptics/config.h"
 #include "haptics/memorize.h"
 #include "haptics/paper_figures.h"
+#include "huge_pages.h"
 
 namespace haptics {
-namespace {
-
-// Asks the kernel for 2 MB pages over the whole 2 MB blocks of [p, p + bytes), before
-// they are first touched. A run's records are 184 bytes per sample (37 MB for 20 s);
-// faulted in 4 kB at a time (9000 faults) they cost a sweep of 20 s points about a
-// tenth of its CPU time on our virtual machines, where a page fault is dear (30 points,
-// this and the scorer's buffers reserved at once: 1.96 -> 1.76 s of CPU on one thread,
-// 2.27 -> 2.03 s on two, medians of 3). Only
-// advice: where the kernel refuses it, the 4 kB pages stay.
-void AdviseHugePages(void* p, std::size_t bytes) {
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto begin = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
-  const auto end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
-  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-}
-
-}  // namespace
-
-void Run(const ExperimentConfig& config, double duration, RunOutput& out) {
+RunSummary Run(const ExperimentConfig& config, double duration,
+               const std::function<void(const TelemetryRecord&)>& sink) {
   Experiment experiment(config);
   const long long steps = std::llround(duration / config.sample_time);
-  out.records.clear();
-  const TelemetryRecord* const storage = out.records.data();
-  out.records.reserve(static_cast<std::size_t>(steps));
-  if (out.records.data() != storage) {
-    AdviseHugePages(out.records.data(), out.records.capacity() * sizeof(TelemetryRecord));
-  }
-  for (long long i = 0; i < steps; ++i) {
+  RunSummary summary;
+  for (; summary.records < steps; ++summary.records) {
     const TelemetryRecord& r = experiment.Step();
     if (experiment.faulted()) break;
-    out.records.push_back(r);
+    sink(r);
   }
-  out.nonfinite_events = experiment.state().smnn.nonfinite_events;
-  out.fault = experiment.faulted();
+  summary.nonfinite_events = experiment.state().smnn.nonfinite_events;
+  summary.fault = experiment.faulted();
+  return summary;
+}
+
+void Run(const ExperimentConfig& config, double duration, RunOutput& out) {
+  out.records.clear();  // 184 bytes per sample: 37 MB for 20 s
+  detail::ReserveOnHugePages(out.records, static_cast<std::size_t>(std::max(0LL, std::llround(duration / config.sample_time))));
+  const RunSummary summary = Run(config, duration, [&out](const TelemetryRecord& r) { out.records.push_back(r); });
+  out.nonfinite_events = summary.nonfinite_events;
+  out.fault = summary.fault;
 }
 
 RunOutput Run(const ExperimentConfig& config, double duration) {

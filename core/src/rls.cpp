@@ -33,14 +33,26 @@ RlsFit InitialFit(const RlsParams& p) {
 }
 
 void RlsStep(RlsFit& fit, const Eigen::Vector3d& phi, double y, const RlsParams& p) {
-  const Eigen::Vector3d pphi = fit.covariance * phi;
-  const double denom = p.forgetting + phi.dot(pphi);
-  const Eigen::Vector3d gain = pphi / denom;
+  // P is symmetric: only its upper triangle is computed, then mirrored, so P stays exactly
+  // symmetric (no 0.5 (P + Pᵀ) pass) and the step costs 6 entries instead of 9. Two
+  // reciprocals replace 12 divisions. Against the textbook form (K = Pφ/(λ + φᵀPφ),
+  // P ← (P − KφᵀP)/λ, then symmetrized) this moves θ and P by rounding only
+  // (RlsTest.StepMatchesTheTextbookForm).
+  const Eigen::Matrix3d& P = fit.covariance;
+  const Eigen::Vector3d pphi = P * phi;
+  const double inv_denom = 1.0 / (p.forgetting + phi.dot(pphi));
+  const double inv_forgetting = 1.0 / p.forgetting;
+  const Eigen::Vector3d gain = pphi * inv_denom;
   const double error = y - phi.dot(fit.theta);
-  Eigen::Matrix3d covariance = (fit.covariance - gain * pphi.transpose()) / p.forgetting;
-  covariance = 0.5 * (covariance + covariance.transpose());  // keep P symmetric under rounding
+  Eigen::Matrix3d covariance;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j) {
+      covariance(i, j) = covariance(j, i) = (P(i, j) - gain(i) * pphi(j)) * inv_forgetting;
+    }
+  }
   const double cap = 3.0 * p.initial_variance;
-  if (covariance.trace() > cap) covariance *= cap / covariance.trace();
+  const double trace = covariance.trace();
+  if (trace > cap) covariance *= cap / trace;
   const Eigen::Vector3d theta = fit.theta + gain * error;
   if (!AllFinite(theta) || !AllFinite(covariance) || !std::isfinite(error)) return;  // keep the last good fit
   fit.theta = theta;

@@ -6,6 +6,8 @@
 #include <iterator>
 #include <limits>
 
+#include "huge_pages.h"
+
 namespace haptics {
 namespace {
 
@@ -27,13 +29,6 @@ Published Of(const TelemetryRecord& r, Estimator e) {
 
 double RelativeError(double k, double k_true) { return std::abs(k / k_true - 1.0); }
 
-// band[i]: the band of sample i when it is a contact sample, else kNoContact; `which` a
-// band or kAllContact.
-constexpr int kNoContact = -1;
-constexpr int kAllContact = -1;
-
-bool Selected(int band, int which) { return which == kAllContact ? band != kNoContact : band == which; }
-
 // The nearest-rank q-quantile and the median of `v`, reordering it (nth_element): the
 // values are those of a sorted copy, without the copy.
 double QuantileInPlace(std::vector<double>& v, double q) {
@@ -52,88 +47,6 @@ double MedianInPlace(std::vector<double>& v) {
   if (v.size() % 2 == 1) return v[mid];
   const double upper = v[mid];
   return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + mid));
-}
-
-// Pointwise figures of every estimator over the samples `which` selects, in one pass
-// over the records (a sweep's records are tens of MB: each pass is a trip to memory).
-EstimatorScores ScoreAll(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
-                         const ScoreOptions& o, ScoreBuffers& buf) {
-  constexpr std::size_t kCount = std::size(kEstimators);
-  long long contact = 0;
-  std::array<long long, kCount> identified{}, wrong{};
-  for (std::size_t e = 0; e < kCount; ++e) {  // at most one value per sample: no growing
-    buf.errors[e].clear();
-    buf.ks[e].clear();
-    buf.errors[e].reserve(records.size());
-    buf.ks[e].reserve(records.size());
-  }
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    if (!Selected(band[i], which)) continue;
-    ++contact;
-    for (std::size_t e = 0; e < kCount; ++e) {
-      const Published k = Of(records[i], kEstimators[e]);
-      if (!k.ok) continue;
-      ++identified[e];
-      const double err = RelativeError(k.k, records[i].k_true);
-      buf.errors[e].push_back(err);
-      buf.ks[e].push_back(k.k);
-      if (!(err <= o.wrong_error)) ++wrong[e];
-    }
-  }
-  EstimatorScores out;
-  for (std::size_t e = 0; e < kCount; ++e) {
-    StiffnessScore& s = out[kEstimators[e]];
-    s.contact = contact;
-    s.identified = identified[e];
-    s.coverage = contact > 0 ? static_cast<double>(identified[e]) / contact : 0.0;
-    s.wrong_share = identified[e] > 0 ? static_cast<double>(wrong[e]) / identified[e] : 0.0;
-    s.k_err_p50 = QuantileInPlace(buf.errors[e], 0.5);
-    s.k_err_p90 = QuantileInPlace(buf.errors[e], 0.9);
-    s.k_median = MedianInPlace(buf.ks[e]);
-  }
-  return out;
-}
-
-// The median true stiffness over the samples `which` selects.
-double MedianTrue(const std::vector<TelemetryRecord>& records, const std::vector<int>& band, int which,
-                  ScoreBuffers& buf) {
-  buf.k_true.clear();
-  buf.k_true.reserve(records.size());
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    if (Selected(band[i], which)) buf.k_true.push_back(records[i].k_true);
-  }
-  return MedianInPlace(buf.k_true);
-}
-
-// For each estimator: first contact until the published k stays within ±identify_error
-// on every identified contact sample (every sample with p > 0, from the first contact
-// on). One pass finds each estimator's last sample outside the band.
-void SetTimesToIdentify(const std::vector<TelemetryRecord>& records, double first_contact, const ScoreOptions& o,
-                        EstimatorScores& scores) {
-  constexpr std::size_t kCount = std::size(kEstimators);
-  std::array<std::size_t, kCount> last_bad{};
-  std::array<bool, kCount> any_bad{};
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    const TelemetryRecord& r = records[i];
-    if (!(r.p > 0.0)) continue;
-    for (std::size_t e = 0; e < kCount; ++e) {
-      const Published k = Of(r, kEstimators[e]);
-      if (k.ok && !(RelativeError(k.k, r.k_true) <= o.identify_error)) {
-        last_bad[e] = i;
-        any_bad[e] = true;
-      }
-    }
-  }
-  for (std::size_t e = 0; e < kCount; ++e) {
-    double& t = scores[kEstimators[e]].t_identify_s;
-    t = std::numeric_limits<double>::infinity();
-    for (std::size_t i = any_bad[e] ? last_bad[e] + 1 : 0; i < records.size(); ++i) {
-      if (records[i].p > 0.0 && Of(records[i], kEstimators[e]).ok) {
-        t = records[i].t - first_contact;
-        break;
-      }
-    }
-  }
 }
 
 }  // namespace
@@ -158,75 +71,151 @@ double Median(std::vector<double> v) { return MedianInPlace(v); }
 
 double Quantile(std::vector<double> v, double q) { return QuantileInPlace(v, q); }
 
-RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& band_spec, const ScoreOptions& o) {
-  ScoreBuffers buffers;
-  return ScoreRun(records, band_spec, o, buffers);
+RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& bands, const ScoreOptions& o) {
+  RunScorer scorer;
+  scorer.Reset(o, records.size());
+  for (const TelemetryRecord& r : records) scorer.Add(r);
+  return scorer.Finish(bands);
 }
 
-RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& band_spec, const ScoreOptions& o,
-                  ScoreBuffers& buffers) {
-  RunScore score;
-  std::vector<int>& band = buffers.band;
-  band.assign(records.size(), kNoContact);
-  double first_contact = -1.0, contact_start = -1.0, p_max = 0.0;
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    const TelemetryRecord& r = records[i];
-    score.peak_force = std::max(score.peak_force, r.f_e);
-    if (r.p > 0.0) {
-      if (first_contact < 0.0) first_contact = r.t;
-      if (contact_start < 0.0) contact_start = r.t;
-    } else {
-      contact_start = -1.0;
+void RunScorer::Reset(const ScoreOptions& options, std::size_t samples) {
+  o_ = options;
+  detail::ReserveOnHugePages(touched_, samples);
+  detail::ReserveOnHugePages(residual_, samples);
+  for (std::size_t e = 0; e < kCount; ++e) {  // one selection's at most
+    detail::ReserveOnHugePages(errors_[e], samples);
+    detail::ReserveOnHugePages(ks_[e], samples);
+  }
+  detail::ReserveOnHugePages(k_true_, samples);
+  score_ = RunScore{};
+  first_contact_ = contact_start_ = -1.0;
+  p_max_ = 0.0;
+  touched_.clear();
+  residual_.clear();
+}
+
+void RunScorer::Add(const TelemetryRecord& r) {
+  score_.peak_force = std::max(score_.peak_force, r.f_e);
+  if (r.p > 0.0) {
+    if (first_contact_ < 0.0) {
+      first_contact_ = r.t;
+      residual_.clear();  // the training residual counts from the first contact on
     }
-    if (r.p > 0.0 && r.t >= o.settle_after) {
-      band[i] = 0;  // contact; its band below
-      p_max = std::max(p_max, r.p);
-      // Tracking: in settled contact only (after a re-contact's impact transient).
-      if (r.t - contact_start >= o.contact_settle) {
-        score.max_pos_err = std::max(score.max_pos_err, std::abs(r.x_m - r.x_s));
-        score.max_force_err = std::max(score.max_force_err, std::abs(r.f_h - r.f_e));
-      }
+    if (contact_start_ < 0.0) contact_start_ = r.t;
+  } else {
+    contact_start_ = -1.0;
+  }
+  // Without any contact the residual counts from t = 0: every sample until one arrives.
+  residual_.push_back({r.t, r.s});
+  if (!(r.p > 0.0)) return;
+  TouchedSample c{r.t, r.p, r.k_true, {}, {}, r.t >= o_.settle_after};
+  for (std::size_t e = 0; e < kCount; ++e) {
+    const Published pub = Of(r, kEstimators[e]);
+    c.k[e] = pub.k;
+    c.ok[e] = pub.ok;
+  }
+  touched_.push_back(c);
+  if (c.contact) {
+    p_max_ = std::max(p_max_, r.p);
+    // Tracking: in settled contact only (after a re-contact's impact transient).
+    if (r.t - contact_start_ >= o_.contact_settle) {
+      score_.max_pos_err = std::max(score_.max_pos_err, std::abs(r.x_m - r.x_s));
+      score_.max_force_err = std::max(score_.max_force_err, std::abs(r.f_h - r.f_e));
     }
   }
-  score.first_contact = std::max(first_contact, 0.0);
+}
+
+EstimatorScores RunScorer::ScoreSelection(int which) {
+  long long contact = 0;
+  std::array<long long, kCount> identified{}, wrong{};
+  // t_identify_s: the first identified sample since the last one outside ±identify_error.
+  std::array<double, kCount> settled_since;
+  settled_since.fill(-1.0);
+  for (std::size_t e = 0; e < kCount; ++e) {
+    errors_[e].clear();
+    ks_[e].clear();
+  }
+  for (std::size_t i = 0; i < touched_.size(); ++i) {
+    if (which != kAll && band_[i] != which) continue;
+    const TouchedSample& c = touched_[i];
+    if (c.contact) ++contact;
+    for (std::size_t e = 0; e < kCount; ++e) {
+      if (!c.ok[e]) continue;
+      const double err = RelativeError(c.k[e], c.k_true);
+      if (!(err <= o_.identify_error)) {
+        settled_since[e] = -1.0;
+      } else if (settled_since[e] < 0.0) {
+        settled_since[e] = c.t;
+      }
+      if (!c.contact) continue;
+      ++identified[e];
+      errors_[e].push_back(err);
+      ks_[e].push_back(c.k[e]);
+      if (!(err <= o_.wrong_error)) ++wrong[e];
+    }
+  }
+  EstimatorScores out;
+  for (std::size_t e = 0; e < kCount; ++e) {
+    StiffnessScore& s = out[kEstimators[e]];
+    s.contact = contact;
+    s.identified = identified[e];
+    s.coverage = contact > 0 ? static_cast<double>(identified[e]) / contact : 0.0;
+    s.wrong_share = identified[e] > 0 ? static_cast<double>(wrong[e]) / identified[e] : 0.0;
+    s.k_err_p50 = QuantileInPlace(errors_[e], 0.5);
+    s.k_err_p90 = QuantileInPlace(errors_[e], 0.9);
+    s.k_median = MedianInPlace(ks_[e]);
+    s.t_identify_s = settled_since[e] < 0.0 ? std::numeric_limits<double>::infinity()
+                                            : settled_since[e] - std::max(first_contact_, 0.0);
+  }
+  return out;
+}
+
+double RunScorer::MedianTrue(int which) {
+  k_true_.clear();
+  for (std::size_t i = 0; i < touched_.size(); ++i) {
+    if (touched_[i].contact && (which == kAll || band_[i] == which)) k_true_.push_back(touched_[i].k_true);
+  }
+  return MedianInPlace(k_true_);
+}
+
+RunScore RunScorer::Finish(const BandSpec& band_spec) {
+  RunScore score = score_;
+  score.first_contact = std::max(first_contact_, 0.0);
 
   // Stiffness, pointwise, over all contact and per band.
-  const EstimatorScores all = ScoreAll(records, band, kAllContact, o, buffers);
-  score.k = all;
-  SetTimesToIdentify(records, score.first_contact, o, score.k);
-  score.k_true = MedianTrue(records, band, kAllContact, buffers);
+  score.k = ScoreSelection(kAll);
+  score.k_true = MedianTrue(kAll);
   std::vector<double> lower{0.0};
   if (band_spec.thirds) {
-    lower = {0.0, p_max / 3.0, 2.0 * p_max / 3.0};
+    lower = {0.0, p_max_ / 3.0, 2.0 * p_max_ / 3.0};
   } else {
     lower.insert(lower.end(), band_spec.edges.begin(), band_spec.edges.end());
   }
   if (lower.size() == 1) {
-    score.bands.push_back({0.0, p_max, score.k_true, all});  // one band: all contact
+    score.bands.push_back({0.0, p_max_, score.k_true, score.k});  // one band: all contact
   } else {
-    for (std::size_t i = 0; i < records.size(); ++i) {
-      if (band[i] == kNoContact) continue;
-      band[i] = static_cast<int>(std::lower_bound(lower.begin() + 1, lower.end(), records[i].p) - lower.begin()) -
-                1;  // lower[b] < p ≤ lower[b + 1]
+    band_.resize(touched_.size());
+    for (std::size_t i = 0; i < touched_.size(); ++i) {  // lower[b] < p ≤ lower[b + 1]
+      band_[i] = static_cast<int>(std::lower_bound(lower.begin() + 1, lower.end(), touched_[i].p) - lower.begin()) - 1;
     }
     for (std::size_t b = 0; b < lower.size(); ++b) {
-      const double hi = b + 1 < lower.size() ? lower[b + 1] : p_max;
+      const double hi = b + 1 < lower.size() ? lower[b + 1] : p_max_;
       const int which = static_cast<int>(b);
-      const double k_true = MedianTrue(records, band, which, buffers);
-      score.bands.push_back({lower[b], hi, k_true, ScoreAll(records, band, which, o, buffers)});
+      const double k_true = MedianTrue(which);
+      score.bands.push_back({lower[b], hi, k_true, ScoreSelection(which)});
     }
   }
 
   // Training residual: the last sample after first contact with |S| at or above the bound.
-  const double bound = o.converged_fraction * score.peak_force;
+  const double bound = o_.converged_fraction * score.peak_force;
   double last_bad = score.first_contact;
-  for (const TelemetryRecord& r : records) {
+  for (const ResidualSample& r : residual_) {
     if (r.t >= score.first_contact && std::abs(r.s) >= bound) last_bad = r.t;
   }
   score.residual.convergence_s = last_bad - score.first_contact;
   double sum_sq = 0.0;
   long long n_after = 0;
-  for (const TelemetryRecord& r : records) {
+  for (const ResidualSample& r : residual_) {
     if (r.t > last_bad) {
       sum_sq += r.s * r.s;
       ++n_after;

@@ -257,12 +257,13 @@ const std::vector<std::string>& SweepFigureNames() {
 
 SweepRow RunSweepPoint(const SweepSpec& spec, long long point, SweepBuffers& buffers) {
   const ExperimentConfig config = LoadExperimentConfig(PointConfig(spec, point), spec.load);
-  RunOutput& run = buffers.run;
-  Run(config, spec.duration, run);
-  RunScore score = ScoreRun(run.records, {}, {}, buffers.score);
+  RunScorer& scorer = buffers.scorer;
+  scorer.Reset({}, static_cast<std::size_t>(std::llround(spec.duration / config.sample_time)));
+  const RunSummary run = Run(config, spec.duration, [&scorer](const TelemetryRecord& r) { scorer.Add(r); });
+  RunScore score = scorer.Finish({});
   score.nonfinite_events = run.nonfinite_events;
   std::optional<double> diverged_at;
-  if (run.fault) diverged_at = static_cast<double>(run.records.size()) * config.sample_time;
+  if (run.fault) diverged_at = static_cast<double>(run.records) * config.sample_time;
   return {point, Figures(score, diverged_at)};
 }
 

@@ -17,6 +17,16 @@ struct RunOutput {
   bool fault = false;              //!< the loop diverged; records end at the last good step
 };
 
+//! How a run ended, for who does not keep its records.
+struct RunSummary {
+  long long records = 0;           //!< samples handed over (the faulted step is not one)
+  long long nonfinite_events = 0;  //!< SMNN updates rejected during the run
+  bool fault = false;              //!< the loop diverged
+};
+//! Runs an experiment for `duration` seconds (or until it faults), handing each record to
+//! `sink` as it is made, and keeps none (a sweep scores them on the fly: RunScorer).
+RunSummary Run(const ExperimentConfig& config, double duration,
+               const std::function<void(const TelemetryRecord&)>& sink);
 //! Runs an experiment for `duration` seconds (or until it faults) and returns every record.
 RunOutput Run(const ExperimentConfig& config, double duration);
 //! The same into `out`, reusing the storage of its records: a sweep's thread runs point

@@ -10,7 +10,7 @@
 //   wrong_share    share of identified samples with e > wrong_error (25 %)
 //   t_identify_s   from the first contact until k stays within ±identify_error (10 %):
 //                  the first identified sample after the last identified one outside it;
-//                  +∞ when there is none
+//                  +∞ when there is none; a band's counts its own samples (p in it)
 // Bands split contact by true penetration (sponge: thirds of the pressed depth; steel:
 // below and above 0.05 mm). The training residual (S-based) and the tracking figures
 // are kept beside, named as such.
@@ -86,21 +86,55 @@ struct BandSpec {
   bool thirds = false;        //!< split the pressed depth into three instead
 };
 
-//! Scores a run's records (one per sample, in order).
+//! Scores a run's records (one per sample, in order): a RunScorer fed every record.
 RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& bands = {},
                   const ScoreOptions& options = {});
 
-//! The storage ScoreRun works in: a band per sample, and per estimator (kEstimators'
-//! order) the errors and published k of one selection, and its true stiffness.
-struct ScoreBuffers {
-  std::vector<int> band;
-  std::array<std::vector<double>, std::size(kEstimators)> errors, ks;
-  std::vector<double> k_true;
+//! ScoreRun one record at a time, for who never stores the run (a sweep). It keeps what
+//! the figures need and no more: per sample with p > 0 its time, penetration, k_true and
+//! each estimator's k and flag (56 bytes), per sample from the first contact on its time
+//! and S (16 bytes); a 184-byte record is dropped once added. Finish reads those a few
+//! times, where ScoreRun over records went through every record a dozen times. Reset
+//! keeps the storage, so a thread scoring run after run allocates (and page-faults) it
+//! once.
+class RunScorer {
+ public:
+  explicit RunScorer(const ScoreOptions& options = {}) { Reset(options); }
+  //! Starts a new run, keeping the storage, and reserves it for `samples` at once (a
+  //! run's length is known: one reservation instead of a doubling's copies and faults).
+  void Reset(const ScoreOptions& options = {}, std::size_t samples = 0);
+  //! The next sample of the run.
+  void Add(const TelemetryRecord& r);
+  //! The figures of the samples added since Reset; `bands` split contact by penetration.
+  RunScore Finish(const BandSpec& bands);
+
+ private:
+  static constexpr std::size_t kCount = std::size(kEstimators);
+  //! A sample with p > 0: t_identify_s counts it; the other figures only if `contact`
+  //! (t ≥ settle_after).
+  struct TouchedSample {
+    double t, p, k_true;
+    std::array<double, kCount> k;  //!< published, kEstimators' order
+    std::array<bool, kCount> ok;
+    bool contact;
+  };
+  struct ResidualSample {
+    double t, s;
+  };
+  //! The figures of the samples whose band is `which` (all with kAll).
+  static constexpr int kAll = -1;
+  EstimatorScores ScoreSelection(int which);
+  double MedianTrue(int which);
+
+  ScoreOptions o_;
+  RunScore score_;
+  double first_contact_ = -1.0, contact_start_ = -1.0, p_max_ = 0.0;
+  std::vector<TouchedSample> touched_;
+  std::vector<int> band_;  //!< per touched sample
+  std::vector<ResidualSample> residual_;
+  std::array<std::vector<double>, kCount> errors_, ks_;  //!< one selection's, reused
+  std::vector<double> k_true_;
 };
-//! The same in `buffers`, whose storage is reused: who scores run after run (a sweep's
-//! thread) allocates and page-faults them in once.
-RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& bands, const ScoreOptions& options,
-                  ScoreBuffers& buffers);
 
 //! The median of `v` (mean of the two middle values for an even count), NaN when empty.
 double Median(std::vector<double> v);

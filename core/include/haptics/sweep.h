@@ -3,7 +3,7 @@
 //
 // A point's configuration is the base JSON (a config file or the default, with --set)
 // with the point's value set at each axis' path. It runs for `duration` seconds of
-// simulated time and is scored by ScoreRun (score.h) over the whole run, exactly as
+// simulated time and is scored record by record as it runs (RunScorer, score.h), exactly as
 // `hapticsim score` does; its figures are the score's JSON (report.h ToJson) flattened
 // to dotted names ("smnn.k_err_p50", "force_rmse", "max_pos_err", …), with
 // `diverged_at_s` (null unless the loop diverged; the figures then cover the run up to
@@ -75,14 +75,13 @@ const std::vector<std::string>& SweepFigureNames();
 
 //! Runs and scores one point (validated configurations only).
 SweepRow RunSweepPoint(const SweepSpec& spec, long long point);
-//! What a sweep's thread reuses from point to point: the run's records and the scorer's
-//! storage (37 MB for a 20 s point). Allocated per point, they were faulted in page by
-//! page every time (glibc gives blocks above its mmap threshold, at most 32 MB, back to
-//! the kernel when freed): 30 points of 20 s took 10.9 s of CPU and 553 000 page
-//! faults, against 2.5 s and 11 000 with the buffers reused (one thread, one run each).
+//! What a sweep's thread reuses from point to point: the scorer's storage, which takes
+//! each record as it is made (no run is stored). Allocated per point, such storage was
+//! faulted in page by page every time (glibc gives blocks above its mmap threshold back
+//! to the kernel when freed): 30 points of 20 s took 10.9 s of CPU and 553 000 page
+//! faults, against 2.5 s and 11 000 with it reused (one thread, one run each).
 struct SweepBuffers {
-  RunOutput run;
-  ScoreBuffers score;
+  RunScorer scorer;
 };
 //! The same in `buffers`.
 SweepRow RunSweepPoint(const SweepSpec& spec, long long point, SweepBuffers& buffers);
