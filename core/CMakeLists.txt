@@ -32,7 +32,10 @@ target_include_directories(haptics_sim PUBLIC include)
 # no_json/ shadows nlohmann's headers with an #error for this library's own sources.
 target_include_directories(haptics_sim BEFORE PRIVATE no_json)
 target_link_libraries(haptics_sim PUBLIC Eigen3::Eigen)
-target_compile_options(haptics_sim PRIVATE ${HAPTICS_WARNINGS})
+# errno is never read after a math call here: without it, sqrt is one instruction and
+# no results change (full-rate `hapticsim run` CSVs byte-identical; 2091 -> 2076
+# instructions per step).
+target_compile_options(haptics_sim PRIVATE ${HAPTICS_WARNINGS} -fno-math-errno)
 # The SMNN kernels' four-lane vectors never cross a non-inlined call, so the compilers'
 # note that passing them by value differs between AVX and SSE builds does not apply.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

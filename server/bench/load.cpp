@@ -7,7 +7,7 @@
 //   haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]
 //                     [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]
 //                     [--max-load X] [--operator-hz 10] [--recording-dir DIR|off]
-//                     [--ring-records 8192]
+//                     [--ring-records 8192] [--lock-memory 1|0]
 //
 // Recordings stream to disk as the shipped configuration has them (config/server.json:
 // recording.dir): by default into a new temporary directory, removed after each N;
@@ -43,6 +43,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -182,6 +183,15 @@ double Quantile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
 }
 
+// This process's resident set (VmRSS of /proc/self/status) [MB], 0 if unreadable.
+double ResidentMegabytes() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::strtod(line.c_str() + 6, nullptr) / 1024.0;  // kB
+  }
+  return 0.0;
+}
+
 haptics::server::HttpRequest Req(std::string method, std::string target, std::string body = "") {
   haptics::server::HttpRequest r{std::move(method), std::move(target), std::move(body)};
   r.host = "127.0.0.1";
@@ -225,7 +235,7 @@ std::vector<Counters> Read(haptics::server::App& app, const std::vector<std::str
 int main(int argc, char** argv) {
   std::vector<int> ns = {1, 32, 64, 128, 256};
   double seconds = 10, warmup = 1, frame_hz = 30, sample_hz = 1000, max_load = -1, operator_hz = 10;
-  int workers = 0, ring_records = 0;
+  int workers = 0, ring_records = 0, lock_memory = -1;
   std::string format = "binary32", recording_dir;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -240,12 +250,13 @@ int main(int argc, char** argv) {
     else if (a == "--format") format = v;
     else if (a == "--recording-dir") recording_dir = v;
     else if (a == "--ring-records") ring_records = std::stoi(v);
+    else if (a == "--lock-memory") lock_memory = std::stoi(v);
     else {
       std::fprintf(stderr,
                    "usage: haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]\n"
                    "                         [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]\n"
                    "                         [--max-load X] [--operator-hz 10] [--recording-dir DIR|off]\n"
-                   "                         [--ring-records 8192]\n");
+                   "                         [--ring-records 8192] [--lock-memory 1|0]\n");
       return 2;
     }
   }
@@ -288,6 +299,7 @@ int main(int argc, char** argv) {
     cfg.telemetry.sample_hz = sample_hz;
     cfg.realtime.workers = workers;
     if (ring_records > 0) cfg.realtime.ring_records = ring_records;
+    if (lock_memory >= 0) cfg.realtime.lock_memory = lock_memory != 0;
     if (max_load >= 0) cfg.realtime.max_load = max_load, cfg.realtime.tick_budget = std::max(cfg.realtime.tick_budget, max_load);
     auto app = std::make_unique<haptics::server::App>(cfg);
     net::io_context server_ioc{1};
@@ -350,6 +362,7 @@ int main(int argc, char** argv) {
     }
     const std::int64_t t1 = MonotonicNs();
     const auto after = Read(*app, ids);
+    const double rss_mb = ResidentMegabytes();
     net::post(client_ioc, [&] { for (auto& c : clients) c->measuring = false; });
 
     const double wall = static_cast<double>(t1 - t0) * 1e-9;
@@ -403,6 +416,9 @@ int main(int argc, char** argv) {
       std::printf("       operator: %zu inputs answered, %lld unanswered before the next, at most %lld frames without it\n",
                   op_ms.size(), op->unanswered, op->frames_without);
     }
+    std::printf("       memory: RSS %.1f MB at the window's end (the server with %zu experiments and their recordings, "
+                "and the clients), %.2f MB per experiment\n",
+                rss_mb, ids.size(), ids.empty() ? 0.0 : rss_mb / static_cast<double>(ids.size()));
     if (!refused.empty()) std::printf("       %s\n", refused.c_str());
     std::fflush(stdout);
     if (n == 256) {

@@ -5,6 +5,7 @@
 
 #include "haptics/json_reader.h"
 #include "recording_file.h"
+#include "rt_loop.h"
 
 namespace haptics::server {
 
@@ -113,8 +114,10 @@ nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long
   // A CSV row is at most 23 numbers of 24 characters and their separators.
   constexpr long long kCsvRowBytes = 25 * static_cast<long long>(kTelemetryFields.size());
   const long long recording = max_rows * static_cast<long long>(sizeof(TelemetryRecord));
-  // RtRecord: a TelemetryRecord and its step's monotonic time.
-  const long long ring = ring_records * static_cast<long long>(sizeof(TelemetryRecord) + sizeof(std::int64_t));
+  // RtRecord: a TelemetryRecord and its step's monotonic time; the queue holds one slot
+  // more than its capacity, on whole 2 MB pages from 1 MB on (HugePageAllocator).
+  const auto ring = static_cast<long long>(
+      HugePageAllocator<RtRecord>::AllocatedBytes(static_cast<std::size_t>(ring_records) + 1));
   // The file's sink holds at most kHardPendingRows rows and one publisher pass (a
   // ring's worth) waiting, and as many being written (RecordingSink); the file's buffer
   // is written once it holds kFlushBytes, after one drain of them.

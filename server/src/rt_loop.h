@@ -45,6 +45,7 @@
 #include <vector>
 
 #include "haptics/experiment.h"
+#include "huge_page_allocator.h"
 
 namespace haptics::server {
 
@@ -97,7 +98,8 @@ struct Slot {
 
   Experiment* exp;  //!< owned; swapped by kReplaceExperiment (the old one comes back)
   const double sample_time;  //!< T [s], for readers (exp belongs to the real-time thread)
-  boost::lockfree::spsc_queue<RtRecord> ring;  //!< RT → publisher: the steps on the publish grid
+  //! RT → publisher: the steps on the publish grid.
+  boost::lockfree::spsc_queue<RtRecord, boost::lockfree::allocator<HugePageAllocator<RtRecord>>> ring;
   //! The publish grid: the worker pushes the record of step n when n % publish_every == 0.
   //! The publisher sets it (PublishGrid, publisher.h) to the coarsest grid that still
   //! holds every row its consumers take, so steps nobody reads never cross the ring.
