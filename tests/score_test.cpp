@@ -116,6 +116,25 @@ TEST(ScoreRun, BandsHaveTheirOwnTimeToIdentify) {
   EXPECT_NEAR(s.k.smnn.t_identify_s, 0.8, 1e-12);
 }
 
+// Contact samples before settle_after (0.5 s) are not scored, but the time to identify
+// counts them, from the first contact: here 20 % off from 0.3 s, within 2 % from 0.5 s.
+TEST(ScoreRun, ContactBeforeSettleCountsOnlyForTimeToIdentify) {
+  auto records = Synthetic(1500, [](int) { return 0.02; }, [](int) { return true; });
+  for (int i = 300; i < 500; ++i) {
+    records[i].p = 1e-3;
+    records[i].k_true = 1000.0;
+    records[i].k_nn = 1200.0;
+    records[i].k_ok = 1.0;
+  }
+  const RunScore s = ScoreRun(records);
+  EXPECT_DOUBLE_EQ(s.first_contact, 0.3);
+  EXPECT_EQ(s.k.smnn.contact, 1000);
+  EXPECT_DOUBLE_EQ(s.k.smnn.wrong_share, 0.0);
+  EXPECT_NEAR(s.k.smnn.k_err_p90, 0.02, 1e-12);
+  EXPECT_NEAR(s.k.smnn.t_identify_s, 0.2, 1e-12);
+  EXPECT_EQ(s.bands[0].k.smnn.t_identify_s, s.k.smnn.t_identify_s);
+}
+
 // One band is all contact: its figures are the whole run's and those of the first band
 // of a split whose second band is empty (the general path).
 TEST(ScoreRun, OneBandIsAllContact) {

@@ -431,6 +431,25 @@ std::string CsvLine(const TelemetryRecord& r) {
   return s;
 }
 
+// The rings sit on whole 2 MB pages from 1 MB on (huge_page_allocator.h), and the
+// experiment's memory bound states what they take: at the default 8192 records, 8193
+// slots of 192 B = 1.57 MB, on one 2 MB page.
+TEST(HugePageAllocator, RingsTakeWhole2MbPagesAndTheBoundSaysSo) {
+  using A = HugePageAllocator<RtRecord>;
+  EXPECT_EQ(sizeof(RtRecord), 192u);
+  EXPECT_EQ(A::AllocatedBytes(8193), std::size_t{2} << 20);
+  EXPECT_EQ(A::AllocatedBytes(100), 100 * sizeof(RtRecord));            // below 1 MB: as asked
+  EXPECT_EQ(A::AllocatedBytes(20000), std::size_t{4} << 20);            // 3.84 MB -> two pages
+  A a;
+  RtRecord* p = a.allocate(8193);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(p) % (std::uintptr_t{2} << 20), 0u);  // page-aligned
+  std::memset(static_cast<void*>(p), 0, A::AllocatedBytes(8193));  // the whole block is usable
+  a.deallocate(p, 8193);
+  const ServerConfig defaults;
+  const nlohmann::json bound = MemoryBound(30000, defaults.realtime.ring_records, 0, 0, 0);
+  EXPECT_EQ(bound["ring_bytes"], 2 << 20);
+}
+
 TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
   const auto dir = std::filesystem::temp_directory_path() / ("haptics-writer-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
