@@ -50,25 +50,25 @@ void Recording::AppendFromPublisher(const std::vector<TelemetryRecord>& rows, do
   for (const TelemetryRecord& r : rows) {
     if (std::llround(r.t / sample_time) % every != 0) continue;
     if (on_grid) on_grid->push_back(r);
-    if (static_cast<long long>(rows_.size()) < options_.max_rows) rows_.push_back(r);
+    if (static_cast<long long>(rows_) < options_.max_rows) Push(r);
   }
-  full_ = static_cast<long long>(rows_.size()) >= options_.max_rows;
+  full_ = static_cast<long long>(rows_) >= options_.max_rows;
 }
 
 void Recording::Apply(const RecordingOptions& options, bool clear) {
   std::lock_guard lock(mu_);
   options_ = options;
   if (clear) {
-    rows_.clear();
+    Truncate(0);
     ++generation_;
   }
-  if (static_cast<long long>(rows_.size()) > options_.max_rows) rows_.resize(static_cast<std::size_t>(options_.max_rows));
-  full_ = static_cast<long long>(rows_.size()) >= options_.max_rows;
+  if (static_cast<long long>(rows_) > options_.max_rows) Truncate(static_cast<std::size_t>(options_.max_rows));
+  full_ = static_cast<long long>(rows_) >= options_.max_rows;
 }
 
 void Recording::Clear() {
   std::lock_guard lock(mu_);
-  rows_.clear();
+  Truncate(0);
   full_ = false;
   ++generation_;
 }
@@ -85,12 +85,34 @@ void Recording::SetFileStatus(nlohmann::json status) {
 
 Recording::Info Recording::info() const {
   std::lock_guard lock(mu_);
-  return {options_, rows_.size(), full_};
+  return {options_, rows_, full_};
 }
 
 std::vector<TelemetryRecord> Recording::Rows() const {
   std::lock_guard lock(mu_);
-  return rows_;
+  std::vector<TelemetryRecord> out;
+  out.reserve(rows_);
+  for (std::size_t c = 0; c * kChunkRows < rows_; ++c) {
+    const TelemetryRecord* chunk = chunks_[c].get();
+    out.insert(out.end(), chunk, chunk + std::min(kChunkRows, rows_ - c * kChunkRows));
+  }
+  return out;
+}
+
+long long Recording::MemoryBytes(long long max_rows) {
+  const auto chunk = static_cast<long long>(kChunkRows);
+  return (max_rows + chunk - 1) / chunk * chunk * static_cast<long long>(sizeof(TelemetryRecord));
+}
+
+void Recording::Push(const TelemetryRecord& r) {
+  if (rows_ == chunks_.size() * kChunkRows) chunks_.push_back(std::make_unique_for_overwrite<TelemetryRecord[]>(kChunkRows));
+  chunks_[rows_ / kChunkRows][rows_ % kChunkRows] = r;
+  ++rows_;
+}
+
+void Recording::Truncate(std::size_t rows) {
+  rows_ = std::min(rows_, rows);
+  chunks_.resize((rows_ + kChunkRows - 1) / kChunkRows);
 }
 
 nlohmann::json Recording::ToJson() const {
@@ -105,7 +127,7 @@ nlohmann::json Recording::ToJson() const {
           {"rows", i.rows},
           {"max_rows", i.options.max_rows},
           {"full", i.full},
-          {"memory_bytes", i.options.max_rows * static_cast<long long>(sizeof(TelemetryRecord))},
+          {"memory_bytes", MemoryBytes(i.options.max_rows)},
           {"file", file}};
 }
 
@@ -113,7 +135,7 @@ nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long
                            std::size_t clients) {
   // A CSV row is at most 23 numbers of 24 characters and their separators.
   constexpr long long kCsvRowBytes = 25 * static_cast<long long>(kTelemetryFields.size());
-  const long long recording = max_rows * static_cast<long long>(sizeof(TelemetryRecord));
+  const long long recording = Recording::MemoryBytes(max_rows);
   // RtRecord: a TelemetryRecord and its step's monotonic time; the queue holds one slot
   // more than its capacity, on whole 2 MB pages from 1 MB on (HugePageAllocator).
   const auto ring = static_cast<long long>(

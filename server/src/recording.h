@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -68,13 +69,23 @@ class Recording {
   //! A copy of the rows (taken under the lock; format it outside).
   std::vector<TelemetryRecord> Rows() const;
   //! {"enabled", "sample_hz", "rows", "max_rows", "full", "memory_bytes", "file"}.
-  //! memory_bytes: max_rows · sizeof(TelemetryRecord), the most its rows take.
+  //! memory_bytes: MemoryBytes(max_rows), the most its rows take.
   nlohmann::json ToJson() const;
+  //! The most `max_rows` rows take: whole chunks of kChunkRows records [bytes].
+  static long long MemoryBytes(long long max_rows);
 
  private:
   mutable std::mutex mu_;
   RecordingOptions options_;
-  std::vector<TelemetryRecord> rows_;
+  // The rows, in chunks of kChunkRows (188 KB): growing never copies them nor leaves
+  // freed blocks behind. A doubling vector did both: at 30 000 rows it held 6.0 MB and
+  // had freed 6 MB more, which glibc keeps in the publisher's arena and mlockall keeps
+  // resident (the load bench's RSS at N = 256).
+  static constexpr std::size_t kChunkRows = 1024;
+  std::vector<std::unique_ptr<TelemetryRecord[]>> chunks_;
+  std::size_t rows_ = 0;
+  void Push(const TelemetryRecord& r);
+  void Truncate(std::size_t rows);
   bool full_ = false;
   long long generation_ = 0;
   nlohmann::json file_status_;  //!< null while no file is written

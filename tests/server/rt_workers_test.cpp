@@ -431,6 +431,42 @@ std::string CsvLine(const TelemetryRecord& r) {
   return s;
 }
 
+// The recording keeps its rows in chunks of 1024: across chunk boundaries, a smaller
+// max_rows and a clear, Rows() is every row on the grid in order, up to max_rows.
+TEST(Recording, RowsAcrossChunksInOrderUpToMaxRows) {
+  constexpr double T = 1e-4;
+  Recording rec(RecordingOptions{true, 1000, 2500});  // every 10th step, at most 2500 rows
+  std::vector<TelemetryRecord> batch;
+  for (int n = 0; n < 40000; ++n) {  // 4 s: 4000 rows on the grid, 2500 kept
+    TelemetryRecord r;
+    r.t = n * T;
+    r.f_h = n;
+    batch.push_back(r);
+    if (batch.size() == 777) rec.AppendFromPublisher(batch, T), batch.clear();
+  }
+  rec.AppendFromPublisher(batch, T);
+  std::vector<TelemetryRecord> rows = rec.Rows();
+  ASSERT_EQ(rows.size(), 2500u);
+  for (std::size_t i = 0; i < rows.size(); ++i) ASSERT_EQ(rows[i].f_h, 10.0 * i) << i;
+  EXPECT_TRUE(rec.info().full);
+  rec.Apply(RecordingOptions{true, 1000, 1500}, false);  // fewer: the first 1500 stay
+  rows = rec.Rows();
+  ASSERT_EQ(rows.size(), 1500u);
+  EXPECT_EQ(rows.back().f_h, 14990.0);
+  rec.Apply(RecordingOptions{true, 1000, 3000}, false);  // more again: it goes on after them
+  TelemetryRecord next;
+  next.t = 4.0;
+  next.f_h = -1.0;
+  rec.AppendFromPublisher({next}, T);
+  rows = rec.Rows();
+  ASSERT_EQ(rows.size(), 1501u);
+  EXPECT_EQ(rows[1499].f_h, 14990.0);
+  EXPECT_EQ(rows[1500].f_h, -1.0);
+  rec.Clear();
+  EXPECT_TRUE(rec.Rows().empty());
+  EXPECT_EQ(rec.info().rows, 0u);
+}
+
 // The rings sit on whole 2 MB pages from 1 MB on (huge_page_allocator.h), and the
 // experiment's memory bound states what they take: at the default 8192 records, 8193
 // slots of 192 B = 1.57 MB, on one 2 MB page.
@@ -448,6 +484,7 @@ TEST(HugePageAllocator, RingsTakeWhole2MbPagesAndTheBoundSaysSo) {
   const ServerConfig defaults;
   const nlohmann::json bound = MemoryBound(30000, defaults.realtime.ring_records, 0, 0, 0);
   EXPECT_EQ(bound["ring_bytes"], 2 << 20);
+  EXPECT_EQ(bound["recording_bytes"], 30 * 1024 * 184);  // 30 000 rows: 30 chunks of 1024
 }
 
 TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
