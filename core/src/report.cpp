@@ -8,9 +8,9 @@
 
 #include "haptics/check.h"
 #include "haptics/config.h"
+#include "haptics/huge_pages.h"
 #include "haptics/memorize.h"
 #include "haptics/paper_figures.h"
-#include "huge_pages.h"
 
 namespace haptics {
 RunSummary Run(const ExperimentConfig& config, double duration,
@@ -30,7 +30,7 @@ RunSummary Run(const ExperimentConfig& config, double duration,
 
 void Run(const ExperimentConfig& config, double duration, RunOutput& out) {
   out.records.clear();  // 184 bytes per sample: 37 MB for 20 s
-  detail::ReserveOnHugePages(out.records, static_cast<std::size_t>(std::max(0LL, std::llround(duration / config.sample_time))));
+  ReserveOnHugePages(out.records, static_cast<std::size_t>(std::max(0LL, std::llround(duration / config.sample_time))));
   const RunSummary summary = Run(config, duration, [&out](const TelemetryRecord& r) { out.records.push_back(r); });
   out.nonfinite_events = summary.nonfinite_events;
   out.fault = summary.fault;

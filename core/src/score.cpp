@@ -6,7 +6,7 @@
 #include <iterator>
 #include <limits>
 
-#include "huge_pages.h"
+#include "haptics/huge_pages.h"
 
 namespace haptics {
 namespace {
@@ -80,13 +80,13 @@ RunScore ScoreRun(const std::vector<TelemetryRecord>& records, const BandSpec& b
 
 void RunScorer::Reset(const ScoreOptions& options, std::size_t samples) {
   o_ = options;
-  detail::ReserveOnHugePages(touched_, samples);
-  detail::ReserveOnHugePages(residual_, samples);
+  ReserveOnHugePages(touched_, samples);
+  ReserveOnHugePages(residual_, samples);
   for (std::size_t e = 0; e < kCount; ++e) {  // one selection's at most
-    detail::ReserveOnHugePages(errors_[e], samples);
-    detail::ReserveOnHugePages(ks_[e], samples);
+    ReserveOnHugePages(errors_[e], samples);
+    ReserveOnHugePages(ks_[e], samples);
   }
-  detail::ReserveOnHugePages(k_true_, samples);
+  ReserveOnHugePages(k_true_, samples);
   score_ = RunScore{};
   first_contact_ = contact_start_ = -1.0;
   p_max_ = 0.0;

@@ -45,7 +45,7 @@
 #include <vector>
 
 #include "haptics/experiment.h"
-#include "huge_page_allocator.h"
+#include "haptics/huge_pages.h"
 
 namespace haptics::server {
 

@@ -467,7 +467,7 @@ TEST(Recording, RowsAcrossChunksInOrderUpToMaxRows) {
   EXPECT_EQ(rec.info().rows, 0u);
 }
 
-// The rings sit on whole 2 MB pages from 1 MB on (huge_page_allocator.h), and the
+// The rings sit on whole 2 MB pages from 1 MB on (haptics/huge_pages.h), and the
 // experiment's memory bound states what they take: at the default 8192 records, 8193
 // slots of 192 B = 1.57 MB, on one 2 MB page.
 TEST(HugePageAllocator, RingsTakeWhole2MbPagesAndTheBoundSaysSo) {
