@@ -26,6 +26,10 @@ void BM_ExperimentStep(benchmark::State& state, const char* material) {
 }
 BENCHMARK_CAPTURE(BM_ExperimentStep, gel, "gel");
 BENCHMARK_CAPTURE(BM_ExperimentStep, steel, "steel");
+// Two threads of one process, each stepping its own experiment (what a two-thread sweep
+// does): CPU time per step against the one-thread figure shows what the second core
+// costs the first (README, Sweeps). Process CPU time over both threads, wall time.
+BENCHMARK_CAPTURE(BM_ExperimentStep, gel_two_threads, "gel")->Threads(2)->MeasureProcessCPUTime()->UseRealTime();
 
 // The SMNN alone: forward pass (8)-(9), stiffness (30) and one learning step, for the
 // default identifying law and for the paper's exact law.
