@@ -9,64 +9,26 @@
 // CSV downloads, cancel, the link from the dashboard, no request off the server. Screenshots: OUTDIR/paper-view/figN.png.
 //
 //   node tests/web/paper.test.mjs path/to/haptic-server path/to/hapticsim REPO_ROOT OUTDIR
-import { spawn } from 'node:child_process';
-import { mkdtempSync, mkdirSync, rmSync, readFileSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync, rmSync, readFileSync } from 'node:fs';
 import { join, resolve } from 'node:path';
 import { isDeepStrictEqual } from 'node:util';
+import { Harness, sleep } from './harness.mjs';
 import { checkPaperPage, checkScoreboards, runHapticsim } from './paper_common.mjs';
 
 const serverBin = resolve(process.argv[2] || 'build/server/haptic-server');
 const hapticsim = resolve(process.argv[3] || 'build/cli/hapticsim');
 const root = resolve(process.argv[4] || '.');
 const outDir = join(resolve(process.argv[5] || 'build'), 'paper-view');
-const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 const DURATION = 1, EPOCHS = 20;
 
-let passed = 0, failed = 0;
-const T0 = Date.now();
-function check(name, ok, detail = '') {
-  if (ok) passed++; else failed++;
-  console.log(`${ok ? 'PASS' : 'FAIL'} ${((Date.now() - T0) / 1000).toFixed(1).padStart(5)}s  ${name}${detail ? ` — ${detail}` : ''}`);
-  return ok;
-}
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-
-let server = null, context = null, userDir = null, token = '';
-const watchdog = setTimeout(() => { console.log('FAIL  whole test within 170 s'); finish(1); }, 170_000);
-
-function startServer() {
-  return new Promise((resolveP, reject) => {
-    const args = ['--config', join(root, 'config', 'server.json'), '--bind', '127.0.0.1', '--port', '0',
-      '--web-root', join(root, 'web'), '--no-realtime'];
-    const p = spawn(serverBin, args, { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
-    server = p;
-    let out = '', err = '';
-    const t = setTimeout(() => reject(new Error(`server did not print its URL in 20 s\n${out}\n${err}`)), 20_000);
-    p.stdout.on('data', (d) => {
-      out += d;
-      const m = out.match(/listening on (http:\/\/[^\s/]+)\//), k = out.match(/dashboard: \S+\?token=([0-9a-f]+)\n/);
-      if (m && k) { clearTimeout(t); token = k[1]; resolveP(m[1]); }
-    });
-    p.stderr.on('data', (d) => { err += d; if (err.length > 20000) err = err.slice(-10000); });
-    p.on('exit', (code) => { clearTimeout(t); reject(new Error(`server exited with ${code}\n${err}`)); });
-  });
-}
+const h = await Harness.start({ name: 'paper', root, server: serverBin, timeoutMs: 170_000 });
+const check = (name, ok, detail) => h.check(name, ok, detail);
+const rest = (method, path, body) => h.rest(method, path, body);
 
 async function main() {
-  const { chromium } = await import('playwright-core');
   rmSync(outDir, { recursive: true, force: true });
   mkdirSync(outDir, { recursive: true });
-  userDir = mkdtempSync(join(tmpdir(), 'haptics-chromium-'));
-  const base = await startServer();
-  const port = Number(new URL(base).port);
-  const rest = async (method, path, body) => {
-    const r = await fetch(`${base}/api/v1${path}`, {
-      method, headers: { Authorization: `Bearer ${token}`, ...(body ? { 'Content-Type': 'application/json' } : {}) },
-      body: body ? JSON.stringify(body) : undefined,
-    });
-    return { status: r.status, body: (r.headers.get('content-type') || '').includes('json') ? await r.json() : await r.text() };
-  };
+  const base = h.base, token = h.token;
 
   // The REST contract: bad inputs named, nothing queued; the duration capped.
   for (const [body, field] of [[{ duration: 600 }, 'duration'], [{ epochs: 0 }, 'epochs'], [{ duration: 'x' }, 'duration'],
@@ -89,16 +51,7 @@ async function main() {
   check('a cancelled reproduction ends cancelled, without a result', sub.status === 202 && end.state === 'cancelled'
     && noResult.status >= 400, `${sub.status} → ${end.state} (stage ${end.stage}); result ${noResult.status}`);
 
-  context = await chromium.launchPersistentContext(userDir, {
-    executablePath: chromiumPath, headless: true, viewport: { width: 1100, height: 900 }, acceptDownloads: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--no-first-run',
-      '--disable-component-update', '--disable-sync'],
-  });
-  await context.route((url) => !url.href.startsWith(base) && !url.href.startsWith(`ws://127.0.0.1:${port}`), (r) => r.abort());
-  const page = context.pages()[0] || await context.newPage();
-  const errors = [];
-  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-  page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
+  const page = await h.page({ viewport: { width: 1100, height: 900 } });
 
   // From the dashboard's nav link to the Paper view.
   await page.goto(`${base}/?token=${token}`, { waitUntil: 'load' });
@@ -183,16 +136,8 @@ async function main() {
     { check, ranWith: 'paper', prefix: 'paper\'s law: ', shot: `${outDir}/paper-law-scoreboard.png` });
 
   // The one expected: the browser logs the 422 of the bad duration above.
-  const unexpected = errors.filter((e) => !/status of 422/.test(e));
+  const unexpected = h.consoleErrors.filter((e) => !/status of 422/.test(e));
   check('no console errors (but the bad input\'s 422)', unexpected.length === 0, unexpected.slice(0, 3).join(' | '));
 }
 
-async function finish(code) {
-  clearTimeout(watchdog);
-  try { await context?.close(); } catch { /* gone */ }
-  if (server && server.exitCode === null) server.kill('SIGKILL');
-  if (userDir) rmSync(userDir, { recursive: true, force: true });
-  console.log(`\nweb: ${passed} passed, ${failed} failed`);
-  process.exit(code || (failed ? 1 : 0));
-}
-main().catch((e) => check('test ran', false, e.stack || String(e))).finally(() => finish(0));
+main().then(() => h.finish(), (e) => h.finish(e));

@@ -121,6 +121,7 @@ class RunScorer {
   struct ResidualSample {
     double t, s;
   };
+  static_assert(sizeof(TouchedSample) == 56 && sizeof(ResidualSample) == 16, "the sizes the comment above states");
   //! The figures of the samples whose band is `which` (all with kAll).
   static constexpr int kAll = -1;
   EstimatorScores ScoreSelection(int which);
