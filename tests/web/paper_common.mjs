@@ -43,6 +43,8 @@ export function runHapticsim(bin, args, timeoutMs = 120_000) {
     const t = setTimeout(() => { p.kill('SIGKILL'); reject(new Error(`hapticsim ${args.join(' ')}: timed out`)); }, timeoutMs);
     p.stdout.on('data', (d) => { out += d; });
     p.stderr.on('data', (d) => { err += d; });
+    // A binary that cannot start is a failed check, not a crash that leaves the server.
+    p.on('error', (e) => { clearTimeout(t); reject(new Error(`hapticsim ${bin}: ${e.message}`)); });
     p.on('exit', (code) => {
       clearTimeout(t);
       if (code === 0) resolve(out); else reject(new Error(`hapticsim ${args.join(' ')} exited ${code}: ${err}`));
