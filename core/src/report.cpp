@@ -28,17 +28,12 @@ RunSummary Run(const ExperimentConfig& config, double duration,
   return summary;
 }
 
-void Run(const ExperimentConfig& config, double duration, RunOutput& out) {
-  out.records.clear();  // 184 bytes per sample: 37 MB for 20 s
+RunOutput Run(const ExperimentConfig& config, double duration) {
+  RunOutput out;  // 184 bytes per sample: 37 MB for 20 s
   ReserveOnHugePages(out.records, static_cast<std::size_t>(std::max(0LL, std::llround(duration / config.sample_time))));
   const RunSummary summary = Run(config, duration, [&out](const TelemetryRecord& r) { out.records.push_back(r); });
   out.nonfinite_events = summary.nonfinite_events;
   out.fault = summary.fault;
-}
-
-RunOutput Run(const ExperimentConfig& config, double duration) {
-  RunOutput out;
-  Run(config, duration, out);
   return out;
 }
 

@@ -29,10 +29,6 @@ RunSummary Run(const ExperimentConfig& config, double duration,
                const std::function<void(const TelemetryRecord&)>& sink);
 //! Runs an experiment for `duration` seconds (or until it faults) and returns every record.
 RunOutput Run(const ExperimentConfig& config, double duration);
-//! The same into `out`, reusing the storage of its records: a sweep's thread runs point
-//! after point in one buffer instead of allocating (and page-faulting in) a new one each
-//! time (600 s of records are about 1 GB).
-void Run(const ExperimentConfig& config, double duration, RunOutput& out);
 
 
 //! The memorized curve's median over one penetration band, against the truth's.
