@@ -370,7 +370,7 @@ void Experiments::CloseAllStreams() {
 
 json Experiments::ViewLocked(const ExperimentEntry& e) const {
   json v = ExperimentView(e);
-  v["memory"] = MemoryBound(e.recording->info().options.max_rows, config_.realtime.ring_records,
+  v["memory"] = MemoryBound(e.recording->info(), config_.realtime.ring_records,
                             static_cast<long long>(config_.limits.ws_queue_bytes), config_.limits.ws_frame_rows,
                             e.subs.size());
   return v;

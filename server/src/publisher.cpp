@@ -81,6 +81,9 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
     if (!f.sink) {
       f.sink = writer_.Open(std::filesystem::path(config_.recording.dir) / (e.id + ".csv"), e.recording);
       f.generation = e.recording->generation();
+      // The rows live in the file from now on (no copy in memory), unless it did not
+      // open: then in memory, as without files (its status shows the error).
+      if (f.sink->opened()) e.recording->KeepRowsIn(f.sink);
     }
     file = &f;
   }
@@ -92,7 +95,7 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
     const long long generation = e.recording->generation();
     const bool restart = file->generation != generation;
     file->generation = generation;
-    if (restart || !on_grid_.empty()) file->sink->Hand(on_grid_, restart, now);
+    if (restart || !on_grid_.empty()) file->sink->Hand(on_grid_, generation, now);
     on_grid_.clear();
   };
   // 1. Drain the ring (lock-free) and record, holding the recording's lock only to append.

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "haptics/json_reader.h"
+#include "recording_csv.h"
 #include "recording_file.h"
 #include "rt_loop.h"
 
@@ -50,9 +51,12 @@ void Recording::AppendFromPublisher(const std::vector<TelemetryRecord>& rows, do
   for (const TelemetryRecord& r : rows) {
     if (std::llround(r.t / sample_time) % every != 0) continue;
     if (on_grid) on_grid->push_back(r);
-    if (static_cast<long long>(rows_) < options_.max_rows) Push(r);
+    if (on_disk_) {
+      ++on_grid_rows_;  // the row is in on_grid, for the file
+    } else if (static_cast<long long>(rows_) < options_.max_rows) {
+      Push(r);
+    }
   }
-  full_ = static_cast<long long>(rows_) >= options_.max_rows;
 }
 
 void Recording::Apply(const RecordingOptions& options, bool clear) {
@@ -63,13 +67,11 @@ void Recording::Apply(const RecordingOptions& options, bool clear) {
     ++generation_;
   }
   if (static_cast<long long>(rows_) > options_.max_rows) Truncate(static_cast<std::size_t>(options_.max_rows));
-  full_ = static_cast<long long>(rows_) >= options_.max_rows;
 }
 
 void Recording::Clear() {
   std::lock_guard lock(mu_);
   Truncate(0);
-  full_ = false;
   ++generation_;
 }
 
@@ -83,14 +85,60 @@ void Recording::SetFileStatus(nlohmann::json status) {
   file_status_ = std::move(status);
 }
 
+void Recording::KeepRowsIn(std::weak_ptr<RecordingSink> file) {
+  std::lock_guard lock(mu_);
+  file_ = std::move(file);
+  on_disk_ = true;
+  on_grid_rows_ = rows_;
+  Truncate(0);  // none yet: the publisher calls this before its first row
+  rows_ = 0;
+}
+
+std::size_t Recording::RowsLocked() const {
+  return on_disk_ ? static_cast<std::size_t>(std::min<long long>(static_cast<long long>(on_grid_rows_), options_.max_rows))
+                  : rows_;
+}
+
 Recording::Info Recording::info() const {
   std::lock_guard lock(mu_);
-  return {options_, rows_, full_};
+  const std::size_t rows = RowsLocked();
+  return {options_, rows, static_cast<long long>(rows) >= options_.max_rows, on_disk_};
+}
+
+Recording::Csv Recording::ToCsv() const {
+  std::shared_ptr<RecordingSink> file;
+  long long generation = 0;
+  std::size_t max_rows = 0;
+  {
+    std::lock_guard lock(mu_);
+    if (on_disk_) {
+      file = file_.lock();
+      generation = generation_;
+      max_rows = static_cast<std::size_t>(options_.max_rows);
+    }
+  }
+  if (file) return file->ReadCsv(generation, max_rows);  // outside mu_: the sink takes it to show its status
+  if (info().on_disk) return {CsvHeader(), 0};           // the experiment and its file are gone
+  const std::vector<TelemetryRecord> rows = Rows();
+  return {RecordingCsv(rows), rows.size()};  // formatted outside the lock
 }
 
 std::vector<TelemetryRecord> Recording::Rows() const {
-  std::lock_guard lock(mu_);
   std::vector<TelemetryRecord> out;
+  if (info().on_disk) {
+    const Csv csv = ToCsv();
+    out.reserve(csv.rows);
+    const std::string_view text = csv.text;
+    for (std::size_t start = text.find('\n') + 1; start < text.size();) {  // after the header
+      const std::size_t end = text.find('\n', start);
+      const auto row = ParseCsvRow(text.substr(start, end - start));
+      if (!row) break;  // the file's rows are AppendCsvRow's: only a failed write leaves less
+      out.push_back(*row);
+      start = end + 1;
+    }
+    return out;
+  }
+  std::lock_guard lock(mu_);
   out.reserve(rows_);
   for (std::size_t c = 0; c * kChunkRows < rows_; ++c) {
     const TelemetryRecord* chunk = chunks_[c].get();
@@ -112,7 +160,13 @@ void Recording::Push(const TelemetryRecord& r) {
 
 void Recording::Truncate(std::size_t rows) {
   rows_ = std::min(rows_, rows);
-  chunks_.resize((rows_ + kChunkRows - 1) / kChunkRows);
+  chunks_.resize((rows_ + kChunkRows - 1) / kChunkRows);  // never grows it: rows_ only falls
+  if (rows == 0) on_grid_rows_ = 0;
+}
+
+long long Recording::ResidentBytes() const {
+  std::lock_guard lock(mu_);
+  return static_cast<long long>(chunks_.size() * kChunkRows * sizeof(TelemetryRecord));
 }
 
 nlohmann::json Recording::ToJson() const {
@@ -127,15 +181,16 @@ nlohmann::json Recording::ToJson() const {
           {"rows", i.rows},
           {"max_rows", i.options.max_rows},
           {"full", i.full},
-          {"memory_bytes", MemoryBytes(i.options.max_rows)},
+          {"on_disk", i.on_disk},
+          {"memory_bytes", MemoryBytes(i)},
           {"file", file}};
 }
 
-nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long queue_bytes, long long frame_rows,
-                           std::size_t clients) {
+nlohmann::json MemoryBound(const Recording::Info& info, long long ring_records, long long queue_bytes,
+                           long long frame_rows, std::size_t clients) {
   // A CSV row is at most 23 numbers of 24 characters and their separators.
   constexpr long long kCsvRowBytes = 25 * static_cast<long long>(kTelemetryFields.size());
-  const long long recording = Recording::MemoryBytes(max_rows);
+  const long long recording = Recording::MemoryBytes(info);
   // RtRecord: a TelemetryRecord and its step's monotonic time; the queue holds one slot
   // more than its capacity, on whole 2 MB pages from 1 MB on (HugePageAllocator).
   const auto ring = static_cast<long long>(
@@ -144,8 +199,9 @@ nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long
   // ring's worth) waiting, and as many being written (RecordingSink); the file's buffer
   // is written once it holds kFlushBytes, after one drain of them.
   const long long handover_rows = static_cast<long long>(RecordingSink::kHardPendingRows) + ring_records;
-  const long long file_buffer = static_cast<long long>(RecordingFile::kFlushBytes) + handover_rows * kCsvRowBytes +
-                                2 * handover_rows * static_cast<long long>(sizeof(TelemetryRecord));
+  const long long file_buffer = !info.on_disk ? 0
+                                : static_cast<long long>(RecordingFile::kFlushBytes) + handover_rows * kCsvRowBytes +
+                                      2 * handover_rows * static_cast<long long>(sizeof(TelemetryRecord));
   // Per client: frames queued in the session and in transit (each bounded by
   // ws_queue_bytes), and the frame being built (JSON: a CSV-sized row; binary: less).
   const long long per_client = 2 * queue_bytes + frame_rows * kCsvRowBytes;

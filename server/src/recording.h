@@ -1,11 +1,16 @@
-// An experiment's recording: telemetry rows on a sample grid, in memory, bounded by
-// max_rows (then `full`); the publisher also streams them to a file on disk
-// (recording_file.h), which is not bounded by max_rows.
+// An experiment's recording: telemetry rows on a sample grid, bounded by max_rows (then
+// `full`). The publisher also streams them to a file on disk (recording_file.h), which
+// is not bounded by max_rows; while that file is written the rows live only there, and
+// readers (CSV and MCAP downloads, memorize) read its first max_rows rows back: memory
+// per experiment does not grow with its recording (184 bytes a row, 5.6 MB at 30 000
+// rows, 1.4 GB for 256 experiments). Without a file (recording.dir "", or a file that
+// could not be opened) the rows are kept in memory, up to max_rows.
 //
 // The publisher appends under the recording's own lock and formats nothing while
-// holding it; readers take a copy of the rows (a memcpy) and format outside the lock,
-// so a CSV download or a slow client never makes the publisher wait long enough for
-// the real-time ring to overflow. File formats live beside it (recording_csv.h).
+// holding it; readers take a copy of the rows (a memcpy) or read the file, and format
+// outside the lock, so a CSV download or a slow client never makes the publisher wait
+// long enough for the real-time ring to overflow. File formats live beside it
+// (recording_csv.h).
 #pragma once
 
 #include <cstddef>
@@ -23,6 +28,8 @@ class ObjectReader;
 }
 
 namespace haptics::server {
+
+class RecordingSink;
 
 struct RecordingOptions {
   bool enabled = true;
@@ -59,20 +66,34 @@ class Recording {
   long long generation() const;
   //! Publisher: the file's status (RecordingFile::ToJson), shown in ToJson as "file".
   void SetFileStatus(nlohmann::json status);
+  //! Publisher, before the first row: from now on the rows live in `file` (the rows
+  //! this recording hands to it), not in memory; readers read them back from it.
+  void KeepRowsIn(std::weak_ptr<RecordingSink> file);
 
   struct Info {
     RecordingOptions options;
-    std::size_t rows = 0;
+    std::size_t rows = 0;  //!< on the grid since the last clear, at most max_rows
     bool full = false;
+    bool on_disk = false;  //!< the rows live in the file (KeepRowsIn), not in memory
   };
   Info info() const;
-  //! A copy of the rows (taken under the lock; format it outside).
+  //! The recording as CSV (recording_csv.h): the header, then its rows up to max_rows.
+  struct Csv {
+    std::string text;
+    std::size_t rows = 0;
+  };
+  Csv ToCsv() const;
+  //! The rows, up to max_rows: a copy taken under the lock, or parsed back from the file.
   std::vector<TelemetryRecord> Rows() const;
-  //! {"enabled", "sample_hz", "rows", "max_rows", "full", "memory_bytes", "file"}.
-  //! memory_bytes: MemoryBytes(max_rows), the most its rows take.
+  //! {"enabled", "sample_hz", "rows", "max_rows", "full", "on_disk", "memory_bytes",
+  //! "file"}. memory_bytes: the most its rows take in memory (0 on disk).
   nlohmann::json ToJson() const;
-  //! The most `max_rows` rows take: whole chunks of kChunkRows records [bytes].
+  //! The most `max_rows` rows take in memory: whole chunks of kChunkRows records [bytes].
   static long long MemoryBytes(long long max_rows);
+  //! What the rows of `i` take in memory at most: MemoryBytes, or 0 on disk [bytes].
+  static long long MemoryBytes(const Info& i) { return i.on_disk ? 0 : MemoryBytes(i.options.max_rows); }
+  //! What its rows take in memory now: the chunks held [bytes].
+  long long ResidentBytes() const;
 
  private:
   mutable std::mutex mu_;
@@ -86,16 +107,22 @@ class Recording {
   std::size_t rows_ = 0;
   void Push(const TelemetryRecord& r);
   void Truncate(std::size_t rows);
-  bool full_ = false;
+  std::size_t RowsLocked() const;  //!< Info::rows; mu_ held
+  std::size_t on_grid_rows_ = 0;   //!< on disk: rows on the grid since the last clear (the file's)
   long long generation_ = 0;
   nlohmann::json file_status_;  //!< null while no file is written
+  std::weak_ptr<RecordingSink> file_;  //!< set: the rows live there (KeepRowsIn)
+  bool on_disk_ = false;
 };
 
-//! The most memory one experiment takes [bytes], from the configuration: its
-//! recording, its telemetry ring, its file buffer, and per stream client the queues and
-//! the frame being built. {"recording_bytes", "ring_bytes", "file_buffer_bytes",
-//! "per_client_bytes", "clients", "bound_bytes"}.
-nlohmann::json MemoryBound(long long max_rows, long long ring_records, long long queue_bytes, long long frame_rows,
-                           std::size_t clients);
+//! The most memory one experiment takes [bytes], from its recording and the
+//! configuration: its recording's rows in memory (none on disk), its telemetry ring,
+//! its file's buffers (when on disk), and per stream client the queues and the frame
+//! being built. {"recording_bytes", "ring_bytes", "file_buffer_bytes",
+//! "per_client_bytes", "clients", "bound_bytes"}. A download or memorize request holds
+//! its CSV (up to max_rows rows of about 400 bytes) while it is answered; that is the
+//! request's, not the experiment's.
+nlohmann::json MemoryBound(const Recording::Info& recording, long long ring_records, long long queue_bytes,
+                           long long frame_rows, std::size_t clients);
 
 }  // namespace haptics::server

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <string>
 
 #include "recording_csv.h"
 #include "rt_loop.h"
@@ -70,6 +71,39 @@ void RecordingFile::Flush(std::int64_t now_ns) {
   if (!buffer_.empty()) Write(now_ns);
 }
 
+Recording::Csv RecordingFile::Read(std::size_t max_rows) const {
+  Recording::Csv out{CsvHeader(), 0};
+  const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return out;
+  // The header, then rows up to the max_rows-th newline after it; a line the file ends
+  // without a newline (a write cut short) is left out.
+  std::string text;
+  text.reserve(static_cast<std::size_t>(std::min<long long>(bytes_, 1LL << 30)));
+  std::size_t lines = 0, complete = 0;  // lines read; bytes up to the last line kept
+  constexpr std::size_t kChunk = 1 << 20;
+  for (off_t offset = 0; lines <= max_rows;) {
+    const std::size_t at = text.size();
+    text.resize(at + kChunk);
+    const ssize_t n = ::pread(fd, text.data() + at, kChunk, offset);
+    if (n < 0 && errno == EINTR) {
+      text.resize(at);
+      continue;
+    }
+    text.resize(at + static_cast<std::size_t>(std::max<ssize_t>(n, 0)));
+    if (n <= 0) break;
+    offset += n;
+    for (std::size_t i = at; i < text.size() && lines <= max_rows; ++i) {
+      if (text[i] == '\n') ++lines, complete = i + 1;
+    }
+  }
+  ::close(fd);
+  text.resize(complete);
+  if (lines == 0 || text.compare(0, out.text.size(), out.text) != 0) return out;  // not this file's header
+  out.rows = lines - 1;
+  out.text = std::move(text);
+  return out;
+}
+
 void RecordingFile::Write(std::int64_t now_ns) {
   last_write_ns_ = now_ns;
   if (fd_ < 0 || !error_.empty()) return;
@@ -97,12 +131,18 @@ nlohmann::json RecordingFile::ToJson() const {
           {"error", error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(error_)}};
 }
 
-void RecordingSink::Hand(const std::vector<TelemetryRecord>& rows, bool restart, std::int64_t now_ns) {
+RecordingSink::RecordingSink(std::filesystem::path path, std::shared_ptr<Recording> recording)
+    : file_(std::move(path)),
+      file_generation_(recording->generation()),
+      recording_(std::move(recording)),
+      pending_generation_(file_generation_) {}
+
+void RecordingSink::Hand(const std::vector<TelemetryRecord>& rows, long long generation, std::int64_t now_ns) {
   std::size_t waiting;
   bool overdue;
   {
     std::lock_guard lock(mu_);
-    if (restart) pending_.clear(), restart_ = true;
+    if (generation != pending_generation_) pending_.clear(), restart_ = true, pending_generation_ = generation;
     if (pending_.empty()) pending_since_ns_ = now_ns;
     pending_.insert(pending_.end(), rows.begin(), rows.end());
     waiting = pending_.size();
@@ -125,12 +165,20 @@ void RecordingSink::Drain(std::int64_t now_ns, bool flush) {
   DrainLocked(now_ns, flush);
 }
 
+Recording::Csv RecordingSink::ReadCsv(long long generation, std::size_t max_rows) {
+  std::lock_guard file_lock(file_mu_);
+  DrainLocked(MonotonicNs(), true);
+  if (file_generation_ != generation) return {CsvHeader(), 0};
+  return file_.Read(max_rows);
+}
+
 void RecordingSink::DrainLocked(std::int64_t now_ns, bool flush) {
   bool restart;
   {
     std::lock_guard lock(mu_);
     taken_.swap(pending_);
     restart = std::exchange(restart_, false);
+    file_generation_ = pending_generation_;
   }
   if (restart) file_.Restart();
   file_.Append(taken_, now_ns);

@@ -21,7 +21,10 @@
 // The file holds the current run: a reset or a recording clear starts it again; a file
 // left by an earlier server (a crash, or a stop) is kept, renamed `<id>.<n>.csv`. Its
 // rows follow the recording's sample grid and `enabled`, not its max_rows: memory
-// stays bounded, the file grows (about 400 bytes per row).
+// stays bounded, the file grows (about 400 bytes per row). It is also where the
+// recording keeps its rows (Recording::KeepRowsIn): a download reads the file's first
+// max_rows rows back (ReadCsv), after writing out what waits, so it sees every row the
+// publisher has handed over, as the in-memory recording did.
 #pragma once
 
 #include <condition_variable>
@@ -56,6 +59,10 @@ class RecordingFile {
   void Restart();
   //! Writes what is buffered.
   void Flush(std::int64_t now_ns);
+  //! The file's header and its first `max_rows` rows, read back from disk (what
+  //! Flush has written); {header only, 0} if it cannot be read.
+  Recording::Csv Read(std::size_t max_rows) const;
+  bool opened() const { return fd_ >= 0; }
 
   //! {"path", "rows", "bytes", "flush_interval_s", "error"} (the sink hands it to the
   //! recording after each write: Recording::SetFileStatus).
@@ -82,18 +89,24 @@ class RecordingSink {
   static constexpr std::int64_t kMaxPendingNs = 50'000'000;  //!< [ns] a row waits for the writer, at most
   static constexpr std::size_t kHardPendingRows = 4 * kMaxPendingRows;  //!< then the publisher waits for the writer
 
-  //! Opens the file (RecordingFile); `recording` shows its status.
-  RecordingSink(std::filesystem::path path, std::shared_ptr<Recording> recording)
-      : file_(std::move(path)), recording_(std::move(recording)) {}
+  //! Opens the file (RecordingFile); `recording` shows its status. The file's run is
+  //! the recording's generation now.
+  RecordingSink(std::filesystem::path path, std::shared_ptr<Recording> recording);
 
-  //! Publisher: the next rows of the file, in order; `restart`: a new run begins with
-  //! them (rows still waiting belong to the old one and are dropped with it). Past the
+  //! Publisher: the next rows of the file, in order, of the recording's `generation`
+  //! (Recording::generation); a new generation is a new run, which restarts the file
+  //! (rows still waiting belong to the old one and are dropped with it). Past the
   //! bounds (kMaxPendingRows, kMaxPendingNs) it writes them itself (Drain) unless the
   //! writer is writing this file at that moment; past kHardPendingRows it waits for that.
-  void Hand(const std::vector<TelemetryRecord>& rows, bool restart, std::int64_t now_ns);
+  void Hand(const std::vector<TelemetryRecord>& rows, long long generation, std::int64_t now_ns);
   //! Writer (or the publisher, past the bounds): formats and buffers what waits,
   //! writes when due (`flush`: now), and shows the file's status in the recording.
   void Drain(std::int64_t now_ns, bool flush = false);
+  //! Any thread: writes what waits, then reads back the header and the first
+  //! `max_rows` rows of run `generation` (only the header while the file still holds
+  //! another run: a clear the publisher has not handed over yet).
+  Recording::Csv ReadCsv(long long generation, std::size_t max_rows);
+  bool opened() const { return file_.opened(); }
 
  private:
   void DrainLocked(std::int64_t now_ns, bool flush);  //!< file_mu_ held
@@ -101,9 +114,11 @@ class RecordingSink {
   std::mutex file_mu_;  //!< one drain at a time, so rows reach the file in order
   RecordingFile file_;
   std::vector<TelemetryRecord> taken_;  //!< under file_mu_: the rows being written (capacity kept)
+  long long file_generation_;           //!< under file_mu_: the run the file holds
   std::shared_ptr<Recording> recording_;
-  std::mutex mu_;  //!< guards the three below (held only to hand over)
+  std::mutex mu_;  //!< guards the four below (held only to hand over)
   std::vector<TelemetryRecord> pending_;  //!< rows waiting for the writer (capacity kept)
+  long long pending_generation_;          //!< the run they belong to
   bool restart_ = false;
   std::int64_t pending_since_ns_ = 0;  //!< when the oldest waiting row was handed over
 };

@@ -57,7 +57,7 @@ struct RecordingSettings {
   bool enabled = true;
   double sample_hz = 1000;  //!< rows per simulated second [Hz]
   long long max_rows = 30000;
-  std::string dir = "recordings";  //!< where recordings are flushed on shutdown; "" = nowhere
+  std::string dir = "recordings";  //!< where recordings stream to (and their rows live); "" = in memory only
 };
 
 struct ServerConfig {

@@ -47,7 +47,8 @@ def test_kill(binary):
     # one flush interval (and the publisher's 2 ms pass, and the GET) of simulated time.
     lag = t_before - ts[-1]
     assert lag <= speed * (FLUSH_S + 0.15), (t_before, ts[-1])
-    # The file's rows are the download's (the in-memory recording), character for character.
+    # The download (read back from the file while the server ran) is the file's rows,
+    # character for character.
     assert download[0].split(",") == FIELDS
     common = min(len(download) - 1, len(rows))
     assert common > 10000 and download[1:common + 1] == rows[:common], common
@@ -77,17 +78,18 @@ def test_rss(binary):
     try:
         s.json("PATCH", "/api/v1/experiments/default", {"speed": speed, "recording": {"sample_hz": 1000, "max_rows": 20000}})
         s.json("POST", "/api/v1/experiments/default/reset")
-        time.sleep(3)  # the in-memory recording is full (20000 rows = 20 s simulated)
+        time.sleep(3)  # the recording is full (20000 rows = 20 s simulated)
         rss = []
         for _ in range(8):
             time.sleep(2)
             rss.append(s.rss_kb())
         view = s.json("GET", "/api/v1/experiments/default")
+        download = s.req("GET", "/api/v1/experiments/default/recording.csv")[2].decode()
     finally:
         s.stop()
     f = view["recording"]["file"]
-    log(f"rss: {view['t']:.1f} s simulated at x{speed}; RSS {rss} kB; recording rows in memory {view['recording']['rows']}, "
-        f"on disk {f['rows']} ({f['bytes']} bytes); memory bound {view['memory']}")
+    log(f"rss: {view['t']:.1f} s simulated at x{speed}; RSS {rss} kB; recording rows served {view['recording']['rows']} "
+        f"(on disk: {view['recording']['on_disk']}), in the file {f['rows']} ({f['bytes']} bytes); memory bound {view['memory']}")
     assert view["recording"]["full"] and view["recording"]["rows"] == 20000
     assert f["rows"] >= 0.95 * view["t"] * 1000 and f["error"] is None, f
     # Flat: over the last 14 s RSS grows by less than half of what the rows beyond the
@@ -95,7 +97,13 @@ def test_rss(binary):
     # allocator arena, then flat, while that is ~30 MB).
     beyond_kb = (f["rows"] - view["recording"]["rows"]) * 184 / 1024
     assert beyond_kb > 20000 and rss[-1] - rss[0] < beyond_kb / 2, (rss, beyond_kb)
-    assert view["memory"]["bound_bytes"] >= view["memory"]["recording_bytes"] > 0
+    # The rows live in the file: none in memory, and the bound says so.
+    assert view["recording"]["on_disk"] and view["recording"]["memory_bytes"] == 0, view["recording"]
+    assert view["memory"]["recording_bytes"] == 0 and view["memory"]["bound_bytes"] >= view["memory"]["file_buffer_bytes"] > 0
+    # What is served is the file's first 20000 rows, character for character.
+    served = download.splitlines()
+    rows, _ = read_rows(os.path.join(s.rec_dir, "default.csv"))
+    assert served[0].split(",") == FIELDS and served[1:] == rows[:20000] and len(rows) > 20000, (len(served), len(rows))
 
 
 if __name__ == "__main__":

@@ -352,9 +352,14 @@ TEST(PublishGrid, TheCoarsestGridThatHoldsEveryConsumersRows) {
   EXPECT_EQ(PublishGrid({10}, 0), 1);
 }
 
-TEST(PublishGrid, TheRowsAClientAndTheRecordingGetAreTheCoresOnTheirGrid) {
+// With files off (the rows in memory) and on (the rows read back from the file).
+class PublishGridRecording : public ::testing::TestWithParam<bool> {};
+
+TEST_P(PublishGridRecording, TheRowsAClientAndTheRecordingGetAreTheCoresOnTheirGrid) {
   ServerConfig config;
-  config.recording.dir = "";
+  const auto dir = std::filesystem::temp_directory_path() / ("haptics-grid-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  config.recording.dir = GetParam() ? dir.string() : "";
   RtLoop rt{Options(2)};
   Experiments reg{config, rt};
   FoxgloveHub hub;
@@ -393,9 +398,12 @@ TEST(PublishGrid, TheRowsAClientAndTheRecordingGetAreTheCoresOnTheirGrid) {
   EXPECT_EQ(slot->publish_every.load(), 10);
   rt.Stop();
   reg.DrainReturned();
+  EXPECT_EQ(recording->info().on_disk, GetParam());
+  EXPECT_EQ(recording->ResidentBytes() == 0, GetParam());  // on disk, no row in memory
   // Independent reference: the core stepped directly; the recording holds steps 0, 10, 20, ...
   const auto rows = recording->Rows();
   ASSERT_GE(rows.size(), 300u);
+  EXPECT_EQ(rows.size(), recording->info().rows);
   Experiment direct(LoadExperimentConfig(DefaultConfigJson()));
   std::vector<TelemetryValues> expected;
   for (std::size_t k = 0; expected.size() < rows.size(); ++k) {
@@ -413,7 +421,11 @@ TEST(PublishGrid, TheRowsAClientAndTheRecordingGetAreTheCoresOnTheirGrid) {
     ASSERT_EQ(std::llround((client_t[i] - client_t[i - 1]) / 1e-4), 20) << "row " << i;
     ASSERT_EQ(std::llround(client_t[i] / 1e-4) % 10, 0);
   }
+  pub.CloseFiles();
+  std::filesystem::remove_all(dir);
 }
+
+INSTANTIATE_TEST_SUITE_P(InMemoryAndOnDisk, PublishGridRecording, ::testing::Bool());
 
 // ---- Recording files: the writer thread keeps every row, in order.
 
@@ -482,9 +494,16 @@ TEST(HugePageAllocator, RingsTakeWhole2MbPagesAndTheBoundSaysSo) {
   std::memset(static_cast<void*>(p), 0, A::AllocatedBytes(8193));  // the whole block is usable
   a.deallocate(p, 8193);
   const ServerConfig defaults;
-  const nlohmann::json bound = MemoryBound(30000, defaults.realtime.ring_records, 0, 0, 0);
+  Recording::Info in_memory{RecordingOptions{true, 1000, 30000}};
+  const nlohmann::json bound = MemoryBound(in_memory, defaults.realtime.ring_records, 0, 0, 0);
   EXPECT_EQ(bound["ring_bytes"], 2 << 20);
   EXPECT_EQ(bound["recording_bytes"], 30 * 1024 * 184);  // 30 000 rows: 30 chunks of 1024
+  EXPECT_EQ(bound["file_buffer_bytes"], 0);
+  Recording::Info on_disk = in_memory;
+  on_disk.on_disk = true;
+  const nlohmann::json disk = MemoryBound(on_disk, defaults.realtime.ring_records, 0, 0, 0);
+  EXPECT_EQ(disk["recording_bytes"], 0);  // the rows are in the file
+  EXPECT_GT(disk["file_buffer_bytes"], 0);
 }
 
 TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
@@ -508,7 +527,7 @@ TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
         rows.push_back(r);
         expected.push_back(CsvLine(r));
       }
-      sink->Hand(rows, false, MonotonicNs());
+      sink->Hand(rows, recording->generation(), MonotonicNs());
       if (pass % 100 == 0) SleepMs(1);
     }
     writer.Stop();  // writes what waits and closes the file
@@ -529,12 +548,12 @@ TEST(RecordingWriter, ARestartDropsTheOldRunAndAStarvedWriterIsStoodInFor) {
   auto sink = writer.Open(dir / "b.csv", recording);
   TelemetryRecord r;
   std::vector<TelemetryRecord> rows(10, r);
-  sink->Hand(rows, false, 0);
+  sink->Hand(rows, 0, 0);
   rows.assign(1, r);
   rows[0].t = 42;
-  sink->Hand(rows, true, 1);  // a new run: the 10 waiting rows go with the old one
+  sink->Hand(rows, 1, 1);  // a new run (generation 1): the 10 waiting rows go with the old one
   std::vector<TelemetryRecord> many(RecordingSink::kMaxPendingRows, r);
-  sink->Hand(many, false, 2);  // past kMaxPendingRows: written here, with no writer running
+  sink->Hand(many, 1, 2);  // past kMaxPendingRows: written here, with no writer running
   const auto before_stop = recording->ToJson()["file"];
   ASSERT_TRUE(before_stop.is_object());
   EXPECT_EQ(before_stop["rows"], static_cast<long long>(1 + many.size()));
@@ -542,6 +561,75 @@ TEST(RecordingWriter, ARestartDropsTheOldRunAndAStarvedWriterIsStoodInFor) {
   const auto lines = FileLines(dir / "b.csv");
   ASSERT_EQ(lines.size(), 2 + many.size());
   EXPECT_EQ(lines[1], CsvLine(rows[0]));
+  std::filesystem::remove_all(dir);
+}
+
+// On disk the file is the recording: what it serves (CSV, rows) is what the same rows
+// give in memory, up to max_rows, bit for bit, with no row kept in memory; a clear the
+// publisher has not handed over yet serves no row of the old run.
+TEST(Recording, OnDiskTheFileServesWhatMemoryWould) {
+  constexpr double T = 1e-4;
+  const auto dir = std::filesystem::temp_directory_path() / ("haptics-on-disk-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const RecordingOptions options{true, 1000, 2500};  // every 10th step, at most 2500 rows
+  auto disk = std::make_shared<Recording>(options);
+  Recording memory(options);
+  RecordingWriter writer;
+  writer.Start();
+  auto sink = writer.Open(dir / "d.csv", disk);
+  ASSERT_TRUE(sink->opened());
+  disk->KeepRowsIn(sink);
+  std::vector<TelemetryRecord> batch, on_grid;
+  const auto feed = [&](int from, int to) {
+    for (int n = from; n < to; ++n) {
+      TelemetryRecord r;
+      r.t = n * T;
+      r.x_s = std::sin(n * 1e-3) * 1e-3;
+      r.f_h = n;
+      r.k_nn = 1.0 / (n + 1);
+      batch.push_back(r);
+      if (batch.size() == 777 || n + 1 == to) {
+        on_grid.clear();
+        disk->AppendFromPublisher(batch, T, &on_grid);
+        memory.AppendFromPublisher(batch, T);
+        sink->Hand(on_grid, disk->generation(), MonotonicNs());
+        batch.clear();
+      }
+    }
+  };
+  feed(0, 40000);  // 4 s: 4000 rows on the grid, 2500 served
+  EXPECT_EQ(disk->ResidentBytes(), 0);
+  EXPECT_GT(memory.ResidentBytes(), 0);
+  EXPECT_EQ(disk->info().rows, 2500u);
+  EXPECT_TRUE(disk->info().full);
+  EXPECT_EQ(disk->ToJson()["memory_bytes"], 0);
+  const auto same = [&] {
+    const Recording::Csv a = disk->ToCsv(), b = memory.ToCsv();
+    EXPECT_EQ(a.rows, b.rows);
+    EXPECT_TRUE(a.text == b.text) << a.text.size() << " vs " << b.text.size() << " bytes";
+    const auto ra = disk->Rows(), rb = memory.Rows();
+    ASSERT_EQ(ra.size(), rb.size());
+    for (std::size_t i = 0; i < ra.size(); ++i) {
+      const TelemetryValues va = ToValues(ra[i]), vb = ToValues(rb[i]);
+      ASSERT_EQ(std::memcmp(va.data(), vb.data(), sizeof va), 0) << "row " << i;
+    }
+  };
+  same();
+  EXPECT_EQ(disk->ToCsv().rows, 2500u);
+  disk->Apply(RecordingOptions{true, 1000, 1500}, false);  // fewer: the first 1500
+  memory.Apply(RecordingOptions{true, 1000, 1500}, false);
+  same();
+  // The file has every row of the run, beyond max_rows (ToCsv wrote out what waited).
+  EXPECT_EQ(FileLines(dir / "d.csv").size(), 4001u);
+  // A clear not yet handed over: the old run's rows are not served.
+  disk->Clear();
+  memory.Clear();
+  EXPECT_EQ(disk->ToCsv().rows, 0u);
+  EXPECT_EQ(disk->ToCsv().text, CsvHeader());
+  feed(40000, 45000);  // the new run: 500 rows
+  same();
+  EXPECT_EQ(disk->ToCsv().rows, 500u);
+  writer.Stop();
   std::filesystem::remove_all(dir);
 }
 
