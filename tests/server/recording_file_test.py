@@ -2,7 +2,8 @@
 """Recordings stream to disk while they run: after a SIGKILL of the server the file
 holds every row up to the last flush; memory stays flat over a long accelerated run.
 
-usage: recording_file_test.py SERVER_BINARY (kill | rss)   (standard library only)
+usage: recording_file_test.py SERVER_BINARY (kill [WALL_S [SPEED]] | rss)   (standard library only)
+  kill runs WALL_S seconds of wall time (default 4) at SPEED times real time (default 10).
 """
 import os
 import signal
@@ -24,14 +25,13 @@ def read_rows(path):
     return lines[1:], cut
 
 
-def test_kill(binary):
+def test_kill(binary, wall_s=4.0, speed=10.0):
     s = Server(binary, "--token", TOKEN, realtime=True)
     path = os.path.join(s.rec_dir, "default.csv")
-    speed = 10
     try:
         s.json("PATCH", "/api/v1/experiments/default", {"speed": speed, "recording": {"sample_hz": 1000}})
         s.json("POST", "/api/v1/experiments/default/reset")
-        time.sleep(4)
+        time.sleep(wall_s)
         download = s.req("GET", "/api/v1/experiments/default/recording.csv")[2].decode().splitlines()
         t_before = s.json("GET", "/api/v1/experiments/default")["t"]
     finally:
@@ -107,5 +107,5 @@ def test_rss(binary):
 
 
 if __name__ == "__main__":
-    {"kill": test_kill, "rss": test_rss}[sys.argv[2]](sys.argv[1])
+    {"kill": test_kill, "rss": test_rss}[sys.argv[2]](sys.argv[1], *map(float, sys.argv[3:]))
     log(f"{sys.argv[2]}: OK")
