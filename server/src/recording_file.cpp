@@ -138,25 +138,17 @@ RecordingSink::RecordingSink(std::filesystem::path path, std::shared_ptr<Recordi
       pending_generation_(file_generation_) {}
 
 void RecordingSink::Hand(const std::vector<TelemetryRecord>& rows, long long generation, std::int64_t now_ns) {
-  std::size_t waiting;
-  bool overdue;
+  bool stalled;
   {
     std::lock_guard lock(mu_);
     if (generation != pending_generation_) pending_.clear(), restart_ = true, pending_generation_ = generation;
     if (pending_.empty()) pending_since_ns_ = now_ns;
     pending_.insert(pending_.end(), rows.begin(), rows.end());
-    waiting = pending_.size();
-    overdue = waiting > 0 && (waiting >= kMaxPendingRows || now_ns - pending_since_ns_ >= kMaxPendingNs);
+    stalled = !pending_.empty() &&
+              (pending_.size() >= kHardPendingRows || now_ns - pending_since_ns_ >= kHardPendingNs);
   }
-  if (!overdue) return;
-  // The writer is behind: write them here, unless it is writing this file right now (it
-  // takes them next round); past kHardPendingRows wait for it.
-  std::unique_lock file_lock(file_mu_, std::defer_lock);
-  if (waiting >= kHardPendingRows) {
-    file_lock.lock();
-  } else if (!file_lock.try_lock()) {
-    return;
-  }
+  if (!stalled) return;  // the writer takes them (its next round)
+  std::lock_guard file_lock(file_mu_);
   DrainLocked(now_ns, false);
 }
 

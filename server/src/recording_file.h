@@ -8,11 +8,16 @@
 // kFlushBytes. What a write(2) has handed to the kernel survives a SIGKILL of the
 // server (the page cache outlives the process; a power loss is another matter: no
 // fsync), so after a crash the file holds every row up to the last flush, and at most
-// one cut line at its end. A row waits at most kMaxPendingNs in the sink (beyond it,
-// or beyond kMaxPendingRows, the publisher writes the rows itself: a starved writer
-// delays telemetry, never loses rows or grows memory), then at most kFlushInterval in
-// the buffer: after a crash the file lacks at most the last kFlushInterval +
-// kMaxPendingNs of rows.
+// one cut line at its end. A row waits in the sink for the writer's next round
+// (kRoundNs), then at most kFlushInterval in the buffer. The publisher never formats
+// nor writes while the writer is merely late: a write(2) to a busy disk can block for
+// hundreds of milliseconds (ext4 here), and a publisher that stood in for the writer
+// after 50 ms blocked in it too, and every stream with it (at 256 experiments, passes
+// of seconds and 1 % of the frames delivered). Only once a row has waited
+// kHardPendingNs, or kHardPendingRows wait, does the publisher wait for the file and
+// write them itself: memory stays bounded and no row is lost, telemetry stalls
+// instead. After a crash the file lacks at most the last kFlushInterval +
+// kHardPendingNs of rows (0.75 s).
 //
 // The writer runs at a lower CPU priority than the publisher (nice +kWriterNice): the
 // CSV text costs about 1 µs a row (23 shortest round-trip numbers), 0.26 s/s at
@@ -85,9 +90,8 @@ class RecordingFile {
 //! One experiment's file between the publisher and the writer thread.
 class RecordingSink {
  public:
-  static constexpr std::size_t kMaxPendingRows = 1024;       //!< rows waiting for the writer, at most
-  static constexpr std::int64_t kMaxPendingNs = 50'000'000;  //!< [ns] a row waits for the writer, at most
-  static constexpr std::size_t kHardPendingRows = 4 * kMaxPendingRows;  //!< then the publisher waits for the writer
+  static constexpr std::size_t kHardPendingRows = 4096;          //!< rows waiting: then the publisher writes them
+  static constexpr std::int64_t kHardPendingNs = 500'000'000;    //!< [ns] a row waited: then the publisher writes it
 
   //! Opens the file (RecordingFile); `recording` shows its status. The file's run is
   //! the recording's generation now.
@@ -96,8 +100,8 @@ class RecordingSink {
   //! Publisher: the next rows of the file, in order, of the recording's `generation`
   //! (Recording::generation); a new generation is a new run, which restarts the file
   //! (rows still waiting belong to the old one and are dropped with it). Past the
-  //! bounds (kMaxPendingRows, kMaxPendingNs) it writes them itself (Drain) unless the
-  //! writer is writing this file at that moment; past kHardPendingRows it waits for that.
+  //! bounds (kHardPendingRows, kHardPendingNs: the writer stalled) it writes them
+  //! itself, after waiting for the writer if it is writing this file at that moment.
   void Hand(const std::vector<TelemetryRecord>& rows, long long generation, std::int64_t now_ns);
   //! Writer (or the publisher, past the bounds): formats and buffers what waits,
   //! writes when due (`flush`: now), and shows the file's status in the recording.

@@ -540,7 +540,7 @@ TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(RecordingWriter, ARestartDropsTheOldRunAndAStarvedWriterIsStoodInFor) {
+TEST(RecordingWriter, ARestartDropsTheOldRunAndOnlyAStalledWriterIsStoodInFor) {
   const auto dir = std::filesystem::temp_directory_path() / ("haptics-writer-r-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   auto recording = std::make_shared<Recording>(RecordingOptions{});
@@ -552,14 +552,25 @@ TEST(RecordingWriter, ARestartDropsTheOldRunAndAStarvedWriterIsStoodInFor) {
   rows.assign(1, r);
   rows[0].t = 42;
   sink->Hand(rows, 1, 1);  // a new run (generation 1): the 10 waiting rows go with the old one
-  std::vector<TelemetryRecord> many(RecordingSink::kMaxPendingRows, r);
-  sink->Hand(many, 1, 2);  // past kMaxPendingRows: written here, with no writer running
+  // A late writer is waited for: rows that have waited less than kHardPendingNs, and
+  // fewer than kHardPendingRows, stay in the sink.
+  std::vector<TelemetryRecord> many(RecordingSink::kHardPendingRows - 3, r);
+  sink->Hand(many, 1, 2);
+  sink->Hand(rows, 1, RecordingSink::kHardPendingNs);  // 4095 rows, the oldest handed kHardPendingNs - 1 ago
+  EXPECT_EQ(FileLines(dir / "b.csv").size(), 1u);      // the header only (written at the file's opening)
+  // The writer stalled: past kHardPendingNs since the oldest waiting row, written here,
+  // with no writer running.
+  sink->Hand({}, 1, 1 + RecordingSink::kHardPendingNs);
+  EXPECT_EQ(recording->ToJson()["file"]["rows"], static_cast<long long>(2 + many.size()));
+  // Past kHardPendingRows too, however young the rows (and written: a flush interval on).
+  std::vector<TelemetryRecord> more(RecordingSink::kHardPendingRows, r);
+  sink->Hand(more, 1, 1 + RecordingSink::kHardPendingNs + RecordingFile::kFlushInterval);
   const auto before_stop = recording->ToJson()["file"];
   ASSERT_TRUE(before_stop.is_object());
-  EXPECT_EQ(before_stop["rows"], static_cast<long long>(1 + many.size()));
+  EXPECT_EQ(before_stop["rows"], static_cast<long long>(2 + many.size() + more.size()));
   writer.Stop();
   const auto lines = FileLines(dir / "b.csv");
-  ASSERT_EQ(lines.size(), 2 + many.size());
+  ASSERT_EQ(lines.size(), 3 + many.size() + more.size());
   EXPECT_EQ(lines[1], CsvLine(rows[0]));
   std::filesystem::remove_all(dir);
 }
