@@ -70,39 +70,6 @@ TEST(Memorize, CsvRoundTripIsBitExact) {
   EXPECT_EQ(DatasetFromCsv(crlf).force, ds.force);
 }
 
-// What the server reads back from a recording file (recording_file.h): every row parses
-// to the doubles it was printed from, bit for bit, and anything else is refused.
-TEST(Memorize, CsvRowsParseBackBitForBit) {
-  for (std::size_t i = 0; i < kTelemetryFields.size(); ++i) {  // FromValues inverts ToValues, field by field
-    TelemetryValues v{};
-    v[i] = static_cast<double>(i + 1);
-    EXPECT_EQ(ToValues(FromValues(v)), v) << kTelemetryFields[i];
-  }
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::uniform_int_distribution<int> e(-3000, 3000);
-  for (int n = 0; n < 2000; ++n) {
-    TelemetryValues v;
-    for (double& x : v) x = u(rng) * std::pow(10.0, e(rng) / 10.0);
-    if (n == 0) v[1] = -0.0, v[2] = 5e-324, v[3] = std::numeric_limits<double>::max(), v[4] = 0.1 + 0.2;
-    std::string line;
-    AppendCsvRow(line, FromValues(v));
-    line.pop_back();  // '\n'
-    const auto parsed = ParseCsvRow(line);
-    ASSERT_TRUE(parsed) << line;
-    const TelemetryValues back = ToValues(*parsed);
-    ASSERT_EQ(std::memcmp(back.data(), v.data(), sizeof v), 0) << line;
-  }
-  std::string good;
-  AppendCsvRow(good, TelemetryRecord{});
-  good.pop_back();
-  ASSERT_TRUE(ParseCsvRow(good));
-  for (const std::string& bad : {std::string(), good + ",0", good.substr(0, good.rfind(',')), good + " ", "x" + good,
-                                good.substr(0, good.size() - 1) + "1e999", "0,," + good.substr(4)}) {
-    EXPECT_FALSE(ParseCsvRow(bad)) << bad;
-  }
-}
-
 void ExpectCsvRejected(const std::string& text, const std::string& path, const char* target = "fhat_s") {
   try {
     DatasetFromCsv(text, target, "data");

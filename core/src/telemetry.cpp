@@ -1,6 +1,5 @@
 #include "haptics/telemetry.h"
 
-#include <bit>
 #include <charconv>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -11,12 +10,6 @@ TelemetryValues ToValues(const TelemetryRecord& r) {
   return {r.t, r.x_m, r.x_s, r.v_m, r.v_s, r.f_h, r.f_e, r.fhat_m, r.fhat_s,
           r.f_nn, r.s, r.k_nn, r.k_true, r.k_rls, r.b_rls, r.i_m, r.i_s, r.p,
           r.k_sd, r.k_ok, r.k_rls_ok, r.k_hc, r.k_hc_ok};
-}
-
-TelemetryRecord FromValues(const TelemetryValues& v) {
-  // The record is the fields' doubles in the same order (static_assert in telemetry.h;
-  // Telemetry.CsvRowsParseBackBitForBit checks the order against ToValues).
-  return std::bit_cast<TelemetryRecord>(v);
 }
 
 int TelemetryFieldIndex(std::string_view name) {
@@ -45,23 +38,6 @@ void AppendCsvRow(std::string& out, const TelemetryRecord& r) {
     out.append(buffer, result.ptr);
   }
   out += '\n';
-}
-
-std::optional<TelemetryRecord> ParseCsvRow(std::string_view line) {
-  TelemetryValues values{};
-  const char* p = line.data();
-  const char* end = p + line.size();
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (i > 0) {
-      if (p == end || *p != ',') return std::nullopt;
-      ++p;
-    }
-    const auto result = std::from_chars(p, end, values[i]);
-    if (result.ec != std::errc()) return std::nullopt;
-    p = result.ptr;
-  }
-  if (p != end) return std::nullopt;
-  return FromValues(values);
 }
 
 void AppendJsonObject(std::string& out, const TelemetryRecord& r) {

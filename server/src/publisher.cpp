@@ -79,7 +79,7 @@ void Publisher::Publish(ExperimentEntry& e, std::vector<std::shared_ptr<Subscrib
   if (!config_.recording.dir.empty()) {
     FileState& f = files_[e.id];
     if (!f.sink) {
-      f.sink = writer_.Open(std::filesystem::path(config_.recording.dir) / (e.id + ".csv"), e.recording);
+      f.sink = writer_.Open(std::filesystem::path(config_.recording.dir) / (e.id + ".rec"), e.recording);
       f.generation = e.recording->generation();
       // The rows live in the file from now on (no copy in memory), unless it did not
       // open: then in memory, as without files (its status shows the error).

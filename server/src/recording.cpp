@@ -106,45 +106,31 @@ Recording::Info Recording::info() const {
 }
 
 Recording::Csv Recording::ToCsv() const {
-  std::shared_ptr<RecordingSink> file;
-  long long generation = 0;
-  std::size_t max_rows = 0;
-  {
-    std::lock_guard lock(mu_);
-    if (on_disk_) {
-      file = file_.lock();
-      generation = generation_;
-      max_rows = static_cast<std::size_t>(options_.max_rows);
-    }
-  }
-  if (file) return file->ReadCsv(generation, max_rows);  // outside mu_: the sink takes it to show its status
-  if (info().on_disk) return {CsvHeader(), 0};           // the experiment and its file are gone
   const std::vector<TelemetryRecord> rows = Rows();
   return {RecordingCsv(rows), rows.size()};  // formatted outside the lock
 }
 
 std::vector<TelemetryRecord> Recording::Rows() const {
-  std::vector<TelemetryRecord> out;
-  if (info().on_disk) {
-    const Csv csv = ToCsv();
-    out.reserve(csv.rows);
-    const std::string_view text = csv.text;
-    for (std::size_t start = text.find('\n') + 1; start < text.size();) {  // after the header
-      const std::size_t end = text.find('\n', start);
-      const auto row = ParseCsvRow(text.substr(start, end - start));
-      if (!row) break;  // the file's rows are AppendCsvRow's: only a failed write leaves less
-      out.push_back(*row);
-      start = end + 1;
+  std::shared_ptr<RecordingSink> file;
+  long long generation = 0;
+  std::size_t max_rows = 0;
+  {
+    std::lock_guard lock(mu_);
+    if (!on_disk_) {
+      std::vector<TelemetryRecord> out;
+      out.reserve(rows_);
+      for (std::size_t c = 0; c * kChunkRows < rows_; ++c) {
+        const TelemetryRecord* chunk = chunks_[c].get();
+        out.insert(out.end(), chunk, chunk + std::min(kChunkRows, rows_ - c * kChunkRows));
+      }
+      return out;
     }
-    return out;
+    file = file_.lock();
+    generation = generation_;
+    max_rows = static_cast<std::size_t>(options_.max_rows);
   }
-  std::lock_guard lock(mu_);
-  out.reserve(rows_);
-  for (std::size_t c = 0; c * kChunkRows < rows_; ++c) {
-    const TelemetryRecord* chunk = chunks_[c].get();
-    out.insert(out.end(), chunk, chunk + std::min(kChunkRows, rows_ - c * kChunkRows));
-  }
-  return out;
+  // Outside mu_: the sink takes it to show the file's status.
+  return file ? file->ReadRows(generation, max_rows) : std::vector<TelemetryRecord>{};  // none: the experiment is gone
 }
 
 long long Recording::MemoryBytes(long long max_rows) {
@@ -188,8 +174,9 @@ nlohmann::json Recording::ToJson() const {
 
 nlohmann::json MemoryBound(const Recording::Info& info, long long ring_records, long long queue_bytes,
                            long long frame_rows, std::size_t clients) {
-  // A CSV row is at most 23 numbers of 24 characters and their separators.
+  // A CSV row (a JSON frame's row) is at most 23 numbers of 24 characters and their separators.
   constexpr long long kCsvRowBytes = 25 * static_cast<long long>(kTelemetryFields.size());
+  constexpr auto kRowBytes = static_cast<long long>(sizeof(TelemetryRecord));
   const long long recording = Recording::MemoryBytes(info);
   // RtRecord: a TelemetryRecord and its step's monotonic time; the queue holds one slot
   // more than its capacity, on whole 2 MB pages from 1 MB on (HugePageAllocator).
@@ -197,11 +184,10 @@ nlohmann::json MemoryBound(const Recording::Info& info, long long ring_records, 
       HugePageAllocator<RtRecord>::AllocatedBytes(static_cast<std::size_t>(ring_records) + 1));
   // The file's sink holds at most kHardPendingRows rows and one publisher pass (a
   // ring's worth) waiting, and as many being written (RecordingSink); the file's buffer
-  // is written once it holds kFlushBytes, after one drain of them.
+  // is written once it holds kFlushBytes, after one drain of them (rows as they are).
   const long long handover_rows = static_cast<long long>(RecordingSink::kHardPendingRows) + ring_records;
-  const long long file_buffer = !info.on_disk ? 0
-                                : static_cast<long long>(RecordingFile::kFlushBytes) + handover_rows * kCsvRowBytes +
-                                      2 * handover_rows * static_cast<long long>(sizeof(TelemetryRecord));
+  const long long file_buffer =
+      !info.on_disk ? 0 : static_cast<long long>(RecordingFile::kFlushBytes) + 3 * handover_rows * kRowBytes;
   // Per client: frames queued in the session and in transit (each bounded by
   // ws_queue_bytes), and the frame being built (JSON: a CSV-sized row; binary: less).
   const long long per_client = 2 * queue_bytes + frame_rows * kCsvRowBytes;

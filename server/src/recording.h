@@ -83,7 +83,7 @@ class Recording {
     std::size_t rows = 0;
   };
   Csv ToCsv() const;
-  //! The rows, up to max_rows: a copy taken under the lock, or parsed back from the file.
+  //! The rows, up to max_rows: a copy taken under the lock, or read back from the file.
   std::vector<TelemetryRecord> Rows() const;
   //! {"enabled", "sample_hz", "rows", "max_rows", "full", "on_disk", "memory_bytes",
   //! "file"}. memory_bytes: the most its rows take in memory (0 on disk).
@@ -120,8 +120,8 @@ class Recording {
 //! its file's buffers (when on disk), and per stream client the queues and the frame
 //! being built. {"recording_bytes", "ring_bytes", "file_buffer_bytes",
 //! "per_client_bytes", "clients", "bound_bytes"}. A download or memorize request holds
-//! its CSV (up to max_rows rows of about 400 bytes) while it is answered; that is the
-//! request's, not the experiment's.
+//! its rows and their CSV (up to max_rows rows of 184 + about 400 bytes) while it is
+//! answered; that is the request's, not the experiment's.
 nlohmann::json MemoryBound(const Recording::Info& recording, long long ring_records, long long queue_bytes,
                            long long frame_rows, std::size_t clients);
 

@@ -5,13 +5,16 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <string>
 
-#include "recording_csv.h"
 #include "rt_loop.h"
 
 namespace haptics::server {
@@ -29,6 +32,16 @@ std::filesystem::path FreeName(const std::filesystem::path& p) {
 
 }  // namespace
 
+// The rows are written as the records' bytes: that is the file's format only where a
+// record is its fields' doubles in order (telemetry.h asserts the size) and doubles
+// are little-endian IEEE-754.
+static_assert(std::endian::native == std::endian::little && std::numeric_limits<double>::is_iec559,
+              "the recording file's rows are little-endian float64: write them field by field on this platform");
+
+std::string RecordingFileHeader() {
+  return "haptics-recording 1 float64le " + std::to_string(kTelemetryFields.size()) + "\n" + CsvHeader();
+}
+
 RecordingFile::RecordingFile(std::filesystem::path path) : path_(std::move(path)) {
   std::error_code ec;
   std::filesystem::create_directories(path_.parent_path(), ec);
@@ -38,7 +51,7 @@ RecordingFile::RecordingFile(std::filesystem::path path) : path_(std::move(path)
     error_ = "cannot open " + path_.string() + ": " + std::strerror(errno);
     return;
   }
-  buffer_ = CsvHeader();
+  buffer_ = RecordingFileHeader();
   Write(0);
 }
 
@@ -49,7 +62,7 @@ RecordingFile::~RecordingFile() {
 
 void RecordingFile::Append(const std::vector<TelemetryRecord>& rows, std::int64_t now_ns) {
   if (fd_ < 0 || !error_.empty()) return;
-  for (const auto& r : rows) AppendCsvRow(buffer_, r);
+  buffer_.append(reinterpret_cast<const char*>(rows.data()), rows.size() * sizeof(TelemetryRecord));
   rows_ += static_cast<long long>(rows.size());
   if (buffer_.size() >= kFlushBytes || now_ns - last_write_ns_ >= kFlushInterval) Write(now_ns);
 }
@@ -63,7 +76,7 @@ void RecordingFile::Restart() {
     return;
   }
   bytes_ = 0;
-  buffer_ = CsvHeader();
+  buffer_ = RecordingFileHeader();
   Write(last_write_ns_);
 }
 
@@ -71,37 +84,31 @@ void RecordingFile::Flush(std::int64_t now_ns) {
   if (!buffer_.empty()) Write(now_ns);
 }
 
-Recording::Csv RecordingFile::Read(std::size_t max_rows) const {
-  Recording::Csv out{CsvHeader(), 0};
+std::vector<TelemetryRecord> RecordingFile::Read(std::size_t max_rows) const {
+  std::vector<TelemetryRecord> rows;
   const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return out;
-  // The header, then rows up to the max_rows-th newline after it; a line the file ends
-  // without a newline (a write cut short) is left out.
-  std::string text;
-  text.reserve(static_cast<std::size_t>(std::min<long long>(bytes_, 1LL << 30)));
-  std::size_t lines = 0, complete = 0;  // lines read; bytes up to the last line kept
-  constexpr std::size_t kChunk = 1 << 20;
-  for (off_t offset = 0; lines <= max_rows;) {
-    const std::size_t at = text.size();
-    text.resize(at + kChunk);
-    const ssize_t n = ::pread(fd, text.data() + at, kChunk, offset);
-    if (n < 0 && errno == EINTR) {
-      text.resize(at);
-      continue;
+  if (fd < 0) return rows;
+  const std::string header = RecordingFileHeader();
+  std::string head(header.size(), '\0');
+  struct stat st{};
+  if (::pread(fd, head.data(), head.size(), 0) == static_cast<ssize_t>(head.size()) && head == header &&
+      ::fstat(fd, &st) == 0) {
+    // Whole rows only: bytes past the last one are a write cut short.
+    const auto whole = (static_cast<std::size_t>(st.st_size) - header.size()) / sizeof(TelemetryRecord);
+    rows.resize(std::min(whole, max_rows));
+    const std::size_t bytes = rows.size() * sizeof(TelemetryRecord);
+    auto* out = reinterpret_cast<char*>(rows.data());
+    std::size_t done = 0;
+    while (done < bytes) {
+      const ssize_t n = ::pread(fd, out + done, bytes - done, static_cast<off_t>(header.size() + done));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
     }
-    text.resize(at + static_cast<std::size_t>(std::max<ssize_t>(n, 0)));
-    if (n <= 0) break;
-    offset += n;
-    for (std::size_t i = at; i < text.size() && lines <= max_rows; ++i) {
-      if (text[i] == '\n') ++lines, complete = i + 1;
-    }
+    rows.resize(done / sizeof(TelemetryRecord));
   }
   ::close(fd);
-  text.resize(complete);
-  if (lines == 0 || text.compare(0, out.text.size(), out.text) != 0) return out;  // not this file's header
-  out.rows = lines - 1;
-  out.text = std::move(text);
-  return out;
+  return rows;
 }
 
 void RecordingFile::Write(std::int64_t now_ns) {
@@ -157,10 +164,10 @@ void RecordingSink::Drain(std::int64_t now_ns, bool flush) {
   DrainLocked(now_ns, flush);
 }
 
-Recording::Csv RecordingSink::ReadCsv(long long generation, std::size_t max_rows) {
+std::vector<TelemetryRecord> RecordingSink::ReadRows(long long generation, std::size_t max_rows) {
   std::lock_guard file_lock(file_mu_);
   DrainLocked(MonotonicNs(), true);
-  if (file_generation_ != generation) return {CsvHeader(), 0};
+  if (file_generation_ != generation) return {};
   return file_.Read(max_rows);
 }
 

@@ -1,34 +1,46 @@
-// An experiment's recording streamed to disk while it runs: `<dir>/<id>.csv`, the CSV
-// of recording_csv.h (header, then one row per recorded sample), append-only.
+// An experiment's recording streamed to disk while it runs: `<dir>/<id>.rec`,
+// append-only. The format (RecordingFileHeader): two text lines,
+//   haptics-recording 1 float64le 23\n
+//   t,x_m,x_s,...\n                       (kTelemetryFields, the CSV header)
+// then one row per recorded sample: its kTelemetryFields.size() values as
+// little-endian IEEE-754 float64, in that order (184 bytes a row), nothing between
+// rows. A reader takes the rows from the byte after the second newline; bytes past the
+// last whole row are a write cut short by a crash. In Python:
+// numpy.fromfile(path, "<f8", offset=len(header)).reshape(-1, 23). The rows are the
+// doubles the loop computed, bit for bit; recording.csv is the same rows as text.
+//
+// Why not the CSV itself: its text costs about 1 µs a row (23 shortest round-trip
+// numbers), 0.26 s/s at 256 experiments × 1 kHz, a quarter of this 2-core machine's
+// spare time at that load, and 400 bytes a row on disk instead of 184. With the writer
+// formatting it at nice +5 it fell behind, and the publisher, standing in, formatted
+// in its passes: telemetry collapsed to 1-2 % of the frames in some runs. A row is now
+// a memcpy; the CSV is made when a download asks for it (max_rows rows at most).
 //
 // The publisher hands the rows the recording takes to the file's sink
 // (RecordingSink); the writer thread (RecordingWriter, never the real-time thread nor
-// the publisher while it keeps up) formats them into a buffer and writes the buffer
+// the publisher while it keeps up) copies them into a buffer and writes the buffer
 // to the file (write(2)) at least every kFlushInterval, or sooner when it holds
 // kFlushBytes. What a write(2) has handed to the kernel survives a SIGKILL of the
 // server (the page cache outlives the process; a power loss is another matter: no
 // fsync), so after a crash the file holds every row up to the last flush, and at most
 // one cut line at its end. A row waits in the sink for the writer's next round
 // (kRoundNs), then at most kFlushInterval in the buffer. The publisher never formats
-// nor writes while the writer is merely late: a write(2) to a busy disk can block for
-// hundreds of milliseconds (ext4 here), and a publisher that stood in for the writer
-// after 50 ms blocked in it too, and every stream with it (at 256 experiments, passes
-// of seconds and 1 % of the frames delivered). Only once a row has waited
+// nor writes while the writer is merely late (a publisher that stood in after 50 ms
+// did so hundreds of times a run at 256 experiments). Only once a row has waited
 // kHardPendingNs, or kHardPendingRows wait, does the publisher wait for the file and
 // write them itself: memory stays bounded and no row is lost, telemetry stalls
 // instead. After a crash the file lacks at most the last kFlushInterval +
 // kHardPendingNs of rows (0.75 s).
 //
-// The writer runs at a lower CPU priority than the publisher (nice +kWriterNice): the
-// CSV text costs about 1 µs a row (23 shortest round-trip numbers), 0.26 s/s at
-// 256 experiments × 1 kHz, and on a loaded machine the telemetry frames go first.
+// The writer runs at a lower CPU priority than the publisher (nice +kWriterNice): on a
+// loaded machine the telemetry frames go first.
 //
 // The file holds the current run: a reset or a recording clear starts it again; a file
-// left by an earlier server (a crash, or a stop) is kept, renamed `<id>.<n>.csv`. Its
+// left by an earlier server (a crash, or a stop) is kept, renamed `<id>.<n>.rec`. Its
 // rows follow the recording's sample grid and `enabled`, not its max_rows: memory
-// stays bounded, the file grows (about 400 bytes per row). It is also where the
-// recording keeps its rows (Recording::KeepRowsIn): a download reads the file's first
-// max_rows rows back (ReadCsv), after writing out what waits, so it sees every row the
+// stays bounded, the file grows (184 bytes per row). It is also where the recording
+// keeps its rows (Recording::KeepRowsIn): a download reads the file's first max_rows
+// rows back (ReadRows), after writing out what waits, so it sees every row the
 // publisher has handed over, as the in-memory recording did.
 #pragma once
 
@@ -47,12 +59,15 @@
 
 namespace haptics::server {
 
+//! The file's two header lines (above).
+std::string RecordingFileHeader();
+
 class RecordingFile {
  public:
   static constexpr std::int64_t kFlushInterval = 250'000'000;  //!< [ns] between writes, at most
   static constexpr std::size_t kFlushBytes = 256 << 10;        //!< buffer that is written at once [bytes]
 
-  //! Opens `path` (keeping an existing file as `<stem>.<n>.csv`) and writes the header.
+  //! Opens `path` (keeping an existing file as `<stem>.<n>.rec`) and writes the header.
   explicit RecordingFile(std::filesystem::path path);
   ~RecordingFile();
   RecordingFile(const RecordingFile&) = delete;
@@ -64,9 +79,9 @@ class RecordingFile {
   void Restart();
   //! Writes what is buffered.
   void Flush(std::int64_t now_ns);
-  //! The file's header and its first `max_rows` rows, read back from disk (what
-  //! Flush has written); {header only, 0} if it cannot be read.
-  Recording::Csv Read(std::size_t max_rows) const;
+  //! The file's first `max_rows` rows, read back from disk (what Flush has written);
+  //! none if it cannot be read.
+  std::vector<TelemetryRecord> Read(std::size_t max_rows) const;
   bool opened() const { return fd_ >= 0; }
 
   //! {"path", "rows", "bytes", "flush_interval_s", "error"} (the sink hands it to the
@@ -80,7 +95,7 @@ class RecordingFile {
 
   std::filesystem::path path_;
   int fd_ = -1;
-  std::string buffer_;  //!< rows not yet written (capacity kept)
+  std::string buffer_;  //!< bytes not yet written (capacity kept)
   long long rows_ = 0, bytes_ = 0;
   std::int64_t last_write_ns_ = 0;
   std::string error_;  //!< the first write error; writing stops then
@@ -103,13 +118,14 @@ class RecordingSink {
   //! bounds (kHardPendingRows, kHardPendingNs: the writer stalled) it writes them
   //! itself, after waiting for the writer if it is writing this file at that moment.
   void Hand(const std::vector<TelemetryRecord>& rows, long long generation, std::int64_t now_ns);
-  //! Writer (or the publisher, past the bounds): formats and buffers what waits,
+  //! Writer (or the publisher, past the bounds): buffers what waits,
   //! writes when due (`flush`: now), and shows the file's status in the recording.
   void Drain(std::int64_t now_ns, bool flush = false);
-  //! Any thread: writes what waits, then reads back the header and the first
-  //! `max_rows` rows of run `generation` (only the header while the file still holds
-  //! another run: a clear the publisher has not handed over yet).
-  Recording::Csv ReadCsv(long long generation, std::size_t max_rows);
+  //! Any thread: writes what waits, then reads back the first `max_rows` rows of run
+  //! `generation` (none while the file still holds another run: a clear the publisher
+  //! has not handed over yet). Holds the file's lock while it reads (about 5 ms for
+  //! 30 000 rows from the page cache); the publisher waits for it only at the bounds.
+  std::vector<TelemetryRecord> ReadRows(long long generation, std::size_t max_rows);
   bool opened() const { return file_.opened(); }
 
  private:
@@ -138,7 +154,7 @@ class RecordingWriter {
   RecordingWriter(const RecordingWriter&) = delete;
   RecordingWriter& operator=(const RecordingWriter&) = delete;
 
-  //! Publisher: a new file (`path`; an existing one is kept as `<stem>.<n>.csv`). The
+  //! Publisher: a new file (`path`; an existing one is kept as `<stem>.<n>.rec`). The
   //! writer closes it once the caller has let go of the sink and what waits is written.
   std::shared_ptr<RecordingSink> Open(std::filesystem::path path, std::shared_ptr<Recording> recording);
   void Start();

@@ -10,24 +10,19 @@ import signal
 import sys
 import time
 
-from server_test import FIELDS, TOKEN, Server, log
+from server_test import FIELDS, TOKEN, Server, log, read_recording
 
 FLUSH_S = 0.25  # RecordingFile::kFlushInterval (server/README.md, "Recordings")
 
 
-def read_rows(path):
-    """The file's complete lines (a line cut by the crash, at the end, is left out)."""
-    with open(path) as f:
-        text = f.read()
-    lines = text.split("\n")
-    cut = lines.pop()  # "" when the file ends with a newline
-    assert lines[0].split(",") == FIELDS, lines[0]
-    return lines[1:], cut
+def csv_values(lines):
+    """recording.csv's rows as tuples of floats (shortest round-trip text: exact)."""
+    return [tuple(float(x) for x in line.split(",")) for line in lines]
 
 
 def test_kill(binary, wall_s=4.0, speed=10.0):
     s = Server(binary, "--token", TOKEN, realtime=True)
-    path = os.path.join(s.rec_dir, "default.csv")
+    path = os.path.join(s.rec_dir, "default.rec")
     try:
         s.json("PATCH", "/api/v1/experiments/default", {"speed": speed, "recording": {"sample_hz": 1000}})
         s.json("POST", "/api/v1/experiments/default/reset")
@@ -37,24 +32,23 @@ def test_kill(binary, wall_s=4.0, speed=10.0):
     finally:
         s.proc.send_signal(signal.SIGKILL)
         s.proc.wait(10)
-    rows, cut = read_rows(path)
-    ts = [float(r.split(",", 1)[0]) for r in rows]
+    rows, cut = read_recording(path)
+    ts = [r[0] for r in rows]
     # Every sample of the run, on the 1 ms grid, from the first millisecond, no gap, no repeat.
     steps = [round((b - a) * 1e3) for a, b in zip(ts, ts[1:])]
     assert ts[0] <= 0.001 + 1e-9 and all(d == 1 for d in steps), (ts[:3], sorted(set(steps))[:5])
-    assert all(len(r.split(",")) == len(FIELDS) for r in rows)
     # Up to the last flush: what the server had stepped before the kill, less at most
     # one flush interval (and the publisher's 2 ms pass, and the GET) of simulated time.
     lag = t_before - ts[-1]
     assert lag <= speed * (FLUSH_S + 0.15), (t_before, ts[-1])
     # The download (read back from the file while the server ran) is the file's rows,
-    # character for character.
+    # value for value.
     assert download[0].split(",") == FIELDS
     common = min(len(download) - 1, len(rows))
-    assert common > 10000 and download[1:common + 1] == rows[:common], common
+    assert common > 10000 and csv_values(download[1:common + 1]) == rows[:common], common
     log(f"kill: {len(rows)} rows on disk after SIGKILL (t 0 .. {ts[-1]:.3f} s, every 1 ms), the server had reached "
         f"t = {t_before:.3f} s ({lag:.3f} s of simulated time = {lag / speed:.3f} s of wall time earlier); "
-        f"cut line: {len(cut)} bytes; the first {common} rows equal recording.csv")
+        f"bytes past the last whole row: {cut}; the first {common} rows equal recording.csv")
     s2 = Server(binary, "--token", TOKEN, rec_dir=s.rec_dir)  # a restart keeps the old file
     try:
         # The new server opens the experiment's file (and moves the old one aside) when its
@@ -62,14 +56,14 @@ def test_kill(binary, wall_s=4.0, speed=10.0):
         deadline = time.monotonic() + 10
         while True:
             kept = sorted(os.listdir(s.rec_dir))
-            if ("default.1.csv" in kept and "default.csv" in kept) or time.monotonic() > deadline:
+            if ("default.1.rec" in kept and "default.rec" in kept) or time.monotonic() > deadline:
                 break
             time.sleep(0.05)
-        assert "default.1.csv" in kept and "default.csv" in kept, kept
-        assert read_rows(os.path.join(s.rec_dir, "default.1.csv"))[0] == rows
+        assert "default.1.rec" in kept and "default.rec" in kept, kept
+        assert read_recording(os.path.join(s.rec_dir, "default.1.rec"))[0] == rows
     finally:
         s2.stop()
-    log(f"kill: after a restart the crashed run is kept as default.1.csv ({kept})")
+    log(f"kill: after a restart the crashed run is kept as default.1.rec ({kept})")
 
 
 def test_rss(binary):
@@ -102,8 +96,9 @@ def test_rss(binary):
     assert view["memory"]["recording_bytes"] == 0 and view["memory"]["bound_bytes"] >= view["memory"]["file_buffer_bytes"] > 0
     # What is served is the file's first 20000 rows, character for character.
     served = download.splitlines()
-    rows, _ = read_rows(os.path.join(s.rec_dir, "default.csv"))
-    assert served[0].split(",") == FIELDS and served[1:] == rows[:20000] and len(rows) > 20000, (len(served), len(rows))
+    rows, _ = read_recording(os.path.join(s.rec_dir, "default.rec"))
+    assert served[0].split(",") == FIELDS and csv_values(served[1:]) == rows[:20000] and len(rows) > 20000, \
+        (len(served), len(rows))
 
 
 if __name__ == "__main__":

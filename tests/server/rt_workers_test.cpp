@@ -429,12 +429,38 @@ INSTANTIATE_TEST_SUITE_P(InMemoryAndOnDisk, PublishGridRecording, ::testing::Boo
 
 // ---- Recording files: the writer thread keeps every row, in order.
 
-std::vector<std::string> FileLines(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
+// A recording file read independently of RecordingFile: its text header, then each
+// whole row of 23 little-endian doubles (as its CSV line), and the bytes left over.
+struct FileContents {
+  std::string header;
+  std::vector<std::string> rows;
+  std::size_t left_over = 0;
+};
+
+std::string CsvLine(const TelemetryRecord& r);
+
+FileContents ReadFile(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  FileContents f;
+  const std::size_t second = bytes.find('\n', bytes.find('\n') + 1);
+  if (second == std::string::npos) return f;
+  f.header = bytes.substr(0, second + 1);
+  constexpr std::size_t kRow = 23 * sizeof(double);
+  std::size_t at = second + 1;
+  for (; at + kRow <= bytes.size(); at += kRow) {
+    TelemetryValues v;
+    std::memcpy(v.data(), bytes.data() + at, kRow);  // x86-64: little-endian
+    // Field by field, in kTelemetryFields order (not the record's layout).
+    const TelemetryRecord r{v[0],  v[1],  v[2],  v[3],  v[4],  v[5],  v[6],  v[7],  v[8],  v[9],  v[10], v[11],
+                            v[12], v[13], v[14], v[15], v[16], v[17], v[18], v[19], v[20], v[21], v[22]};
+    f.rows.push_back(CsvLine(r));
+  }
+  f.left_over = bytes.size() - at;
+  return f;
 }
+
+const std::string kFileHeader = "haptics-recording 1 float64le 23\n" + CsvHeader();
 
 std::string CsvLine(const TelemetryRecord& r) {
   std::string s;
@@ -514,7 +540,7 @@ TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
   {
     RecordingWriter writer;
     writer.Start();
-    auto sink = writer.Open(dir / "a.csv", recording);
+    auto sink = writer.Open(dir / "a.rec", recording);
     std::vector<TelemetryRecord> rows;
     long long n = 0;
     for (int pass = 0; pass < 3000; ++pass) {  // uneven batches, some while the writer drains
@@ -532,10 +558,11 @@ TEST(RecordingWriter, EveryRowHandedOverReachesTheFileInOrder) {
     }
     writer.Stop();  // writes what waits and closes the file
   }
-  const auto lines = FileLines(dir / "a.csv");
-  ASSERT_EQ(lines.size(), expected.size() + 1);
-  EXPECT_EQ(lines[0] + "\n", CsvHeader());
-  for (std::size_t i = 0; i < expected.size(); ++i) ASSERT_EQ(lines[i + 1], expected[i]) << "row " << i;
+  const FileContents file = ReadFile(dir / "a.rec");
+  EXPECT_EQ(file.header, kFileHeader);
+  EXPECT_EQ(file.left_over, 0u);
+  ASSERT_EQ(file.rows.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) ASSERT_EQ(file.rows[i], expected[i]) << "row " << i;
   EXPECT_EQ(recording->ToJson()["file"]["rows"], static_cast<long long>(expected.size()));
   std::filesystem::remove_all(dir);
 }
@@ -545,7 +572,7 @@ TEST(RecordingWriter, ARestartDropsTheOldRunAndOnlyAStalledWriterIsStoodInFor) {
   std::filesystem::remove_all(dir);
   auto recording = std::make_shared<Recording>(RecordingOptions{});
   RecordingWriter writer;  // never started: the publisher writes past the bounds itself
-  auto sink = writer.Open(dir / "b.csv", recording);
+  auto sink = writer.Open(dir / "b.rec", recording);
   TelemetryRecord r;
   std::vector<TelemetryRecord> rows(10, r);
   sink->Hand(rows, 0, 0);
@@ -557,7 +584,8 @@ TEST(RecordingWriter, ARestartDropsTheOldRunAndOnlyAStalledWriterIsStoodInFor) {
   std::vector<TelemetryRecord> many(RecordingSink::kHardPendingRows - 3, r);
   sink->Hand(many, 1, 2);
   sink->Hand(rows, 1, RecordingSink::kHardPendingNs);  // 4095 rows, the oldest handed kHardPendingNs - 1 ago
-  EXPECT_EQ(FileLines(dir / "b.csv").size(), 1u);      // the header only (written at the file's opening)
+  EXPECT_EQ(ReadFile(dir / "b.rec").header, kFileHeader);  // the header only (written at the file's opening)
+  EXPECT_TRUE(ReadFile(dir / "b.rec").rows.empty());
   // The writer stalled: past kHardPendingNs since the oldest waiting row, written here,
   // with no writer running.
   sink->Hand({}, 1, 1 + RecordingSink::kHardPendingNs);
@@ -569,9 +597,9 @@ TEST(RecordingWriter, ARestartDropsTheOldRunAndOnlyAStalledWriterIsStoodInFor) {
   ASSERT_TRUE(before_stop.is_object());
   EXPECT_EQ(before_stop["rows"], static_cast<long long>(2 + many.size() + more.size()));
   writer.Stop();
-  const auto lines = FileLines(dir / "b.csv");
-  ASSERT_EQ(lines.size(), 3 + many.size() + more.size());
-  EXPECT_EQ(lines[1], CsvLine(rows[0]));
+  const FileContents file = ReadFile(dir / "b.rec");
+  ASSERT_EQ(file.rows.size(), 2 + many.size() + more.size());
+  EXPECT_EQ(file.rows[0], CsvLine(rows[0]));
   std::filesystem::remove_all(dir);
 }
 
@@ -587,7 +615,7 @@ TEST(Recording, OnDiskTheFileServesWhatMemoryWould) {
   Recording memory(options);
   RecordingWriter writer;
   writer.Start();
-  auto sink = writer.Open(dir / "d.csv", disk);
+  auto sink = writer.Open(dir / "d.rec", disk);
   ASSERT_TRUE(sink->opened());
   disk->KeepRowsIn(sink);
   std::vector<TelemetryRecord> batch, on_grid;
@@ -631,7 +659,7 @@ TEST(Recording, OnDiskTheFileServesWhatMemoryWould) {
   memory.Apply(RecordingOptions{true, 1000, 1500}, false);
   same();
   // The file has every row of the run, beyond max_rows (ToCsv wrote out what waited).
-  EXPECT_EQ(FileLines(dir / "d.csv").size(), 4001u);
+  EXPECT_EQ(ReadFile(dir / "d.rec").rows.size(), 4000u);
   // A clear not yet handed over: the old run's rows are not served.
   disk->Clear();
   memory.Clear();

@@ -36,6 +36,22 @@ FIELDS = core_fields()
 TOKEN = "s3cret-token"
 
 
+def read_recording(path):
+    """A recording file (server/README.md, "Recordings and memory"): two header lines,
+    then rows of len(FIELDS) little-endian float64. Returns (rows as tuples, the bytes
+    past the last whole row: a write cut short)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    first = data.index(b"\n")
+    second = data.index(b"\n", first + 1)
+    assert data[:first].decode() == f"haptics-recording 1 float64le {len(FIELDS)}", data[:first]
+    assert data[first + 1:second].decode().split(",") == FIELDS, data[first + 1:second]
+    body = data[second + 1:]
+    row = struct.Struct("<%dd" % len(FIELDS))
+    whole = len(body) // row.size
+    return [row.unpack_from(body, i * row.size) for i in range(whole)], len(body) - whole * row.size
+
+
 def log(*a):
     print(*a, flush=True)
 
@@ -574,18 +590,13 @@ def test_sigterm(binary):
         code = s.stop(signal.SIGTERM)
     log(f"sigterm: exit code {code} after {time.time() - t0:.2f} s")
     assert code == 0, s.proc.stderr.read()
-    path = os.path.join(s.rec_dir, "default.csv")
-    with open(path, newline="") as f:
-        text = f.read()
-    assert text.endswith("\n")
-    rows = list(csv.reader(text.splitlines()))
-    assert rows[0] == FIELDS
-    values = [[float(x) for x in r] for r in rows[1:]]
-    assert all(len(r) == len(FIELDS) for r in values)
+    path = os.path.join(s.rec_dir, "default.rec")
+    values, left_over = read_recording(path)
+    assert left_over == 0, left_over  # closed cleanly: whole rows only
     ts = [r[0] for r in values]
     assert all(b > a for a, b in zip(ts, ts[1:])), "t not increasing"
     assert len(values) > 10000, len(values)
-    log(f"sigterm: {path}: {len(values)} rows, t from {ts[0]} to {ts[-1]} s, all {len(FIELDS)} columns parse")
+    log(f"sigterm: {path}: {len(values)} rows, t from {ts[0]} to {ts[-1]} s, {len(FIELDS)} columns each")
     assert not os.path.exists(path + ".tmp")
 
 

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <array>
-#include <optional>
 #include <string>
 #include <string_view>
 
@@ -82,8 +81,6 @@ using TelemetryValues = std::array<double, kTelemetryFields.size()>;
 
 //! The record's values in kTelemetryFields order.
 TelemetryValues ToValues(const TelemetryRecord& r);
-//! The record of values in kTelemetryFields order (the inverse of ToValues).
-TelemetryRecord FromValues(const TelemetryValues& v);
 //! Index of a field name in kTelemetryFields, or −1.
 int TelemetryFieldIndex(std::string_view name);
 
@@ -92,10 +89,6 @@ std::string CsvHeader();
 //! Appends one CSV row; numbers in shortest round-trip form, so a CSV file
 //! reproduces the run's doubles exactly.
 void AppendCsvRow(std::string& out, const TelemetryRecord& r);
-//! One CSV row of AppendCsvRow (no '\n'): every field a number, exactly
-//! kTelemetryFields.size() of them; nullopt otherwise. Shortest round-trip text
-//! parses back to the same doubles.
-std::optional<TelemetryRecord> ParseCsvRow(std::string_view line);
 
 //! Appends {"t":…,"x_m":…,…}: one JSON object, keys in kTelemetryFields order,
 //! numbers in the same shortest round-trip form as the CSV (a non-finite value,
