@@ -43,10 +43,7 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
   ~FoxgloveSession() { app_.counters().connections -= 1; }
 
   void Run(http::request<http::string_body> req) {
-    ConfigureStream(ws_, app_.config().limits, foxglove::kSubprotocol);
-    // Many small messages per batch: without TCP_NODELAY, Nagle and delayed ACKs add ~40 ms.
-    beast::error_code ignored;
-    beast::get_lowest_layer(ws_).socket().set_option(tcp::no_delay(true), ignored);
+    ConfigureStream(ws_, app_.config().limits, foxglove::kSubprotocol);  // TCP_NODELAY: many small messages per batch
     ws_.async_accept(req, beast::bind_front_handler(&FoxgloveSession::OnAccept, shared_from_this()));
   }
 

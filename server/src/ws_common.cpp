@@ -20,6 +20,10 @@ void ConfigureStream(websocket::stream<beast::tcp_stream>& ws, const Limits& lim
     if (!subprotocol.empty()) res.set(beast::http::field::sec_websocket_protocol, subprotocol);
   }));
   beast::get_lowest_layer(ws).expires_never();
+  // Telemetry is latency-bound: without TCP_NODELAY a frame written while the previous
+  // one is not yet acknowledged waits for the peer's delayed ACK (Nagle).
+  beast::error_code ignored;
+  beast::get_lowest_layer(ws).socket().set_option(boost::asio::ip::tcp::no_delay(true), ignored);
 }
 
 UseWatch::UseWatch(const boost::asio::any_io_executor& executor, double timeout_s)

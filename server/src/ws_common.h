@@ -24,7 +24,8 @@
 namespace haptics::server {
 
 //! Timeouts (handshake 10 s, idle with keep-alive pings), the message limit, one frame
-//! per message, the Server header and, if not empty, the subprotocol of the answer.
+//! per message, the Server header and, if not empty, the subprotocol of the answer;
+//! TCP_NODELAY.
 void ConfigureStream(boost::beast::websocket::stream<boost::beast::tcp_stream>& ws, const Limits& limits,
                      std::string_view subprotocol);
 
