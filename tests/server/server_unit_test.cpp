@@ -10,6 +10,7 @@
 #include "openapi.h"
 #include "problem.h"
 #include "request.h"
+#include "ws_common.h"
 #include "ws_protocol.h"
 #include "haptics/check.h"
 #include "static_files.h"
@@ -188,6 +189,25 @@ TEST(Request, HostAndOriginChecksAreIndependent) {
   EXPECT_THROW(ws_protocol::CheckUpgrade(up, o), HttpError);
   up.origin = "http://127.0.0.1:8080";
   EXPECT_EQ(ws_protocol::CheckUpgrade(up, o).experiment, "default");
+}
+
+// Both WebSocket sessions configure their stream here; telemetry needs TCP_NODELAY
+// (without it, at 256 experiments the newest-row p99 was 13-14 ms instead of 4-6 ms:
+// a frame waited for the client's delayed ACK of the one before).
+TEST(WsCommon, StreamsSetTcpNoDelay) {
+  namespace net = boost::asio;
+  net::io_context ioc;
+  net::ip::tcp::acceptor acceptor(ioc, {net::ip::make_address("127.0.0.1"), 0});
+  net::ip::tcp::socket client(ioc);
+  client.connect(acceptor.local_endpoint());
+  boost::beast::websocket::stream<boost::beast::tcp_stream> ws(acceptor.accept());
+  net::ip::tcp::no_delay before;
+  boost::beast::get_lowest_layer(ws).socket().get_option(before);
+  EXPECT_FALSE(before.value());  // the kernel's default: Nagle on
+  ConfigureStream(ws, Limits{}, "");
+  net::ip::tcp::no_delay after;
+  boost::beast::get_lowest_layer(ws).socket().get_option(after);
+  EXPECT_TRUE(after.value());
 }
 
 TEST(WsProtocol, ClientMessagesWithoutSockets) {
