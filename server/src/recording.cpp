@@ -89,9 +89,7 @@ void Recording::KeepRowsIn(std::weak_ptr<RecordingSink> file) {
   std::lock_guard lock(mu_);
   file_ = std::move(file);
   on_disk_ = true;
-  on_grid_rows_ = rows_;
   Truncate(0);  // none yet: the publisher calls this before its first row
-  rows_ = 0;
 }
 
 std::size_t Recording::RowsLocked() const {
