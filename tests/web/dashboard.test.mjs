@@ -172,7 +172,9 @@ async function main() {
     const rec = () => window.__memSeen.push(el.value);
     new MutationObserver(rec).observe(document.getElementById('mem-text'), { childList: true, characterData: true, subtree: true });
   });
-  await page.fill('#mem-epochs', '60');
+  // 300 epochs: the job outlasts a few of the page's 150-ms polls (with 60 it once
+  // finished before the first poll under CI load, and the page saw only 1.00).
+  await page.fill('#mem-epochs', '300');
   const memT0 = Date.now();
   await page.click('#btn-memorize');
   await page.waitForSelector('#mem-text:has-text("done")', { timeout: 60_000 });
