@@ -1,6 +1,6 @@
 // The recording as CSV: a header of kTelemetryFields, one row per record, numbers in
-// shortest round-trip form (the download, the memorize input and the file streamed to
-// disk, recording_file.h, are the same text).
+// shortest round-trip form (the download and the memorize input are the same text;
+// the file streamed to disk, recording_file.h, holds the same rows as float64).
 #pragma once
 
 #include <string>
