@@ -1,7 +1,7 @@
 #include "handlers.h"
 #include "problem.h"
 #include "haptics/telemetry_mcap.h"
-#include "recording.h"
+#include "recording_csv.h"
 
 namespace haptics::server {
 
@@ -50,11 +50,11 @@ void AddExperimentRoutes(Router& router, const Services& s) {
               [&ex](RouteContext& c) {
                 const auto rec = ex.RecordingOf(c.id);
                 const bool full = rec->info().full;
-                Recording::Csv csv = rec->ToCsv();  // read from its file, or formatted outside its lock
+                const auto rows = rec->Rows();
                 HttpResponse r;
                 r.content_type = "text/csv; charset=utf-8";
-                r.body = std::move(csv.text);
-                r.headers.emplace_back("X-Recording-Rows", std::to_string(csv.rows));
+                r.body = RecordingCsv(rows);  // formatted outside the recording's lock
+                r.headers.emplace_back("X-Recording-Rows", std::to_string(rows.size()));
                 r.headers.emplace_back("X-Recording-Full", full ? "true" : "false");
                 return r;
               }});

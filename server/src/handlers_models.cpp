@@ -6,7 +6,7 @@
 #include "haptics/model_file.h"
 #include "handlers.h"
 #include "problem.h"
-#include "recording.h"
+#include "recording_csv.h"
 
 namespace haptics::server {
 
@@ -78,11 +78,11 @@ void AddModelRoutes(Router& router, const Services& s) {
               [&ex, &jobs](RouteContext& c) {
                 const auto rec = ex.RecordingOf(c.id);  // 404 first
                 MemorizeSpec spec = ReadMemorize(c.body);
-                Recording::Csv csv = rec->ToCsv();
-                if (csv.rows < 10) {
+                const auto rows = rec->Rows();
+                if (rows.size() < 10) {
                   throw HttpError(409, "empty-recording", "the recording has fewer than 10 rows; start the experiment first");
                 }
-                const json view = jobs.Submit(MemorizeJob(ex, c.id, std::move(spec), std::move(csv.text)));
+                const json view = jobs.Submit(MemorizeJob(ex, c.id, std::move(spec), RecordingCsv(rows)));
                 HttpResponse r = JsonResponse(view, 202);
                 r.headers.emplace_back("Location", "/api/v1/jobs/" + view["id"].get<std::string>());
                 return r;

@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "haptics/json_reader.h"
-#include "recording_csv.h"
 #include "recording_file.h"
 #include "rt_loop.h"
 
@@ -101,11 +100,6 @@ Recording::Info Recording::info() const {
   std::lock_guard lock(mu_);
   const std::size_t rows = RowsLocked();
   return {options_, rows, static_cast<long long>(rows) >= options_.max_rows, on_disk_};
-}
-
-Recording::Csv Recording::ToCsv() const {
-  const std::vector<TelemetryRecord> rows = Rows();
-  return {RecordingCsv(rows), rows.size()};  // formatted outside the lock
 }
 
 std::vector<TelemetryRecord> Recording::Rows() const {

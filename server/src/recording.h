@@ -77,13 +77,8 @@ class Recording {
     bool on_disk = false;  //!< the rows live in the file (KeepRowsIn), not in memory
   };
   Info info() const;
-  //! The recording as CSV (recording_csv.h): the header, then its rows up to max_rows.
-  struct Csv {
-    std::string text;
-    std::size_t rows = 0;
-  };
-  Csv ToCsv() const;
-  //! The rows, up to max_rows: a copy taken under the lock, or read back from the file.
+  //! The rows, up to max_rows: a copy taken under the lock, or read back from the file
+  //! (format them outside: recording_csv.h, telemetry_mcap.h).
   std::vector<TelemetryRecord> Rows() const;
   //! {"enabled", "sample_hz", "rows", "max_rows", "full", "on_disk", "memory_bytes",
   //! "file"}. memory_bytes: the most its rows take in memory (0 on disk).

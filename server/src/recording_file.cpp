@@ -147,7 +147,7 @@ void RecordingSink::Hand(const std::vector<TelemetryRecord>& rows, long long gen
   bool stalled;
   {
     std::lock_guard lock(mu_);
-    if (generation != pending_generation_) pending_.clear(), restart_ = true, pending_generation_ = generation;
+    if (generation != pending_generation_) pending_.clear(), pending_generation_ = generation;
     if (pending_.empty()) pending_since_ns_ = now_ns;
     pending_.insert(pending_.end(), rows.begin(), rows.end());
     stalled = !pending_.empty() &&
@@ -175,7 +175,7 @@ void RecordingSink::DrainLocked(std::int64_t now_ns, bool flush) {
   {
     std::lock_guard lock(mu_);
     taken_.swap(pending_);
-    restart = std::exchange(restart_, false);
+    restart = pending_generation_ != file_generation_;  // a new run was handed over
     file_generation_ = pending_generation_;
   }
   if (restart) file_.Restart();

@@ -136,10 +136,9 @@ class RecordingSink {
   std::vector<TelemetryRecord> taken_;  //!< under file_mu_: the rows being written (capacity kept)
   long long file_generation_;           //!< under file_mu_: the run the file holds
   std::shared_ptr<Recording> recording_;
-  std::mutex mu_;  //!< guards the four below (held only to hand over)
+  std::mutex mu_;  //!< guards the three below (held only to hand over)
   std::vector<TelemetryRecord> pending_;  //!< rows waiting for the writer (capacity kept)
-  long long pending_generation_;          //!< the run they belong to
-  bool restart_ = false;
+  long long pending_generation_;          //!< the run they belong to (not file_generation_: a restart)
   std::int64_t pending_since_ns_ = 0;  //!< when the oldest waiting row was handed over
 };
 

@@ -16,6 +16,7 @@
 #include "foxglove_hub.h"
 #include "haptics/config.h"
 #include "publisher.h"
+#include "recording_csv.h"
 #include "recording_file.h"
 #include "rt_loop.h"
 
@@ -643,10 +644,9 @@ TEST(Recording, OnDiskTheFileServesWhatMemoryWould) {
   EXPECT_TRUE(disk->info().full);
   EXPECT_EQ(disk->ToJson()["memory_bytes"], 0);
   const auto same = [&] {
-    const Recording::Csv a = disk->ToCsv(), b = memory.ToCsv();
-    EXPECT_EQ(a.rows, b.rows);
-    EXPECT_TRUE(a.text == b.text) << a.text.size() << " vs " << b.text.size() << " bytes";
     const auto ra = disk->Rows(), rb = memory.Rows();
+    const std::string a = RecordingCsv(ra), b = RecordingCsv(rb);
+    EXPECT_TRUE(a == b) << a.size() << " vs " << b.size() << " bytes";
     ASSERT_EQ(ra.size(), rb.size());
     for (std::size_t i = 0; i < ra.size(); ++i) {
       const TelemetryValues va = ToValues(ra[i]), vb = ToValues(rb[i]);
@@ -654,20 +654,19 @@ TEST(Recording, OnDiskTheFileServesWhatMemoryWould) {
     }
   };
   same();
-  EXPECT_EQ(disk->ToCsv().rows, 2500u);
+  EXPECT_EQ(disk->Rows().size(), 2500u);
   disk->Apply(RecordingOptions{true, 1000, 1500}, false);  // fewer: the first 1500
   memory.Apply(RecordingOptions{true, 1000, 1500}, false);
   same();
-  // The file has every row of the run, beyond max_rows (ToCsv wrote out what waited).
+  // The file has every row of the run, beyond max_rows (Rows wrote out what waited).
   EXPECT_EQ(ReadFile(dir / "d.rec").rows.size(), 4000u);
   // A clear not yet handed over: the old run's rows are not served.
   disk->Clear();
   memory.Clear();
-  EXPECT_EQ(disk->ToCsv().rows, 0u);
-  EXPECT_EQ(disk->ToCsv().text, CsvHeader());
+  EXPECT_TRUE(disk->Rows().empty());
   feed(40000, 45000);  // the new run: 500 rows
   same();
-  EXPECT_EQ(disk->ToCsv().rows, 500u);
+  EXPECT_EQ(disk->Rows().size(), 500u);
   writer.Stop();
   std::filesystem::remove_all(dir);
 }
