@@ -3,7 +3,8 @@
 
 A sweep job's result equals `hapticsim sweep --out FILE.json` of the same grid and
 configuration; its view reports progress; DELETE cancels it; bad grids are refused
-with 422 naming the field before any job exists; the grid is capped.
+with 422 naming the field before any job exists; the grid is capped; two sweeps at
+nice 19 on both cores leave the live experiment's real-time loop on time.
 
 usage: sweep_test.py SERVER_BINARY HAPTICSIM_BINARY
 """
@@ -31,7 +32,7 @@ def wait_job(s, location, until, timeout=60.0):
 
 
 def main(server, hapticsim):
-    s = Server(server)
+    s = Server(server, realtime=True)  # the RT workers as the demo runs them
     try:
         default = s.json("GET", "/api/v1/config/default")
         config = json.loads(json.dumps(default))
@@ -112,6 +113,22 @@ def main(server, hapticsim):
             if name == "haptics-sweep":
                 nices.append(int(rest[16]))  # field 19 of stat: nice
         assert nices and all(n == 19 for n in nices), nices
+        # The two sweeps keep both cores busy; the live default experiment must not be
+        # delayed: sim/wall >= 0.999 over the span, read from the loop's own clock (the
+        # view's t) and wall time here, and no more skipped steps than the load bench allows.
+        a = s.json("GET", "/api/v1/experiments/default")
+        t0 = time.monotonic()
+        time.sleep(5.0)
+        b = s.json("GET", "/api/v1/experiments/default")
+        wall = time.monotonic() - t0
+        busy = s.json("GET", f"/api/v1/jobs/{second['id']}")
+        assert busy["state"] == "running", busy  # both sweeps ran through the span
+        ratio = (b["t"] - a["t"]) / (wall * b["speed"])
+        steps = b["stats"]["steps"] - a["stats"]["steps"]
+        skipped = b["stats"]["skipped_steps"] - a["stats"]["skipped_steps"]
+        log(f"beside two sweeps at nice 19: default sim/wall over {wall:.2f} s {ratio:.5f}, {steps} steps, "
+            f"{skipped} skipped, recent window {b['stats']['recent_sim_wall_ratio']:.5f}")
+        assert ratio >= 0.999 and skipped <= 0.001 * steps, (ratio, skipped, steps)
         s.json("DELETE", f"/api/v1/jobs/{first['id']}")
         s.json("DELETE", f"/api/v1/jobs/{second['id']}")
         for j in (first, second):
