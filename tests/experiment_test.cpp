@@ -107,6 +107,32 @@ TEST(Experiment, TransparentInSettledContactWithDefaultGel) {
   EXPECT_LT(max_rfob_m, 0.27);
 }
 
+// A held force (a step's plateau) carries no information about the stiffness: once the
+// contact has stopped moving, k_nn is not identified and holds one value. Before the
+// motion condition, six of these ten gel seeds claimed the plateau, five of them with
+// 2.1-2.6 × k_true.
+TEST(Experiment, AHeldForceIsNotIdentifiedAndTheStiffnessHolds) {
+  for (int seed = 1; seed <= 10; ++seed) {
+    const nlohmann::json step = {{"type", "step"}, {"level", 8.0}, {"at", 0.2}};
+    Experiment e(LoadExperimentConfig({{"seed", seed}, {"operator", {{"profile", step}}}}));
+    double held = std::nan("");
+    long long still = 0, claimed = 0, changed = 0;
+    for (int i = 0; i < 30000; ++i) {  // 3 s
+      const TelemetryRecord& r = e.Step();
+      if (r.t < 1.5) continue;  // the step at 0.2 s has settled by then
+      ASSERT_GT(r.p, 0.0) << "seed " << seed << " t " << r.t;  // in contact, pressed
+      ASSERT_LT(std::abs(r.v_s), 1e-6) << "seed " << seed << " t " << r.t;  // and still
+      ++still;
+      claimed += r.k_ok != 0.0;
+      if (std::isnan(held)) held = r.k_nn;
+      changed += r.k_nn != held;
+    }
+    EXPECT_EQ(still, 15000);
+    EXPECT_EQ(claimed, 0) << "seed " << seed;
+    EXPECT_EQ(changed, 0) << "seed " << seed;
+  }
+}
+
 TEST(Experiment, SetEnvironmentChangesTheTruth) {
   Experiment e(Defaults());
   // Press into the gel until there is contact.

@@ -387,6 +387,7 @@ TEST(SmnnIdentifying, UnidentifiedStiffnessHoldsTheLastIdentifiedValue) {
   s.residual = 0.0;
   s.target_peak = 10.0;
   s.updates = 1;
+  s.motion = 1.0;  // a contact that has been moving (1 unit/s)
   k = net.Identify(s, e, /*in_contact=*/false);
   EXPECT_FALSE(k.ok);
   EXPECT_EQ(k.k, 1234.0);
@@ -395,6 +396,45 @@ TEST(SmnnIdentifying, UnidentifiedStiffnessHoldsTheLastIdentifiedValue) {
   EXPECT_TRUE(k.ok);
   EXPECT_EQ(k.k, e.stiffness);
   EXPECT_EQ(s.k_held, e.stiffness);
+}
+
+// A contact that stops moving carries no information about ∂f/∂x: the recent mean
+// |ẋ|/scale falls below confidence.motion_min and k is no longer identified; it holds
+// the last identified value; motion identifies it again.
+TEST(SmnnIdentifying, AStillContactIsNotIdentifiedAndHoldsItsValue) {
+  const Smnn net(IdentifyingSmnnParams());
+  const SmnnConfidence& c = net.params().confidence;
+  ASSERT_GT(c.motion_min, 0.0);
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  s.activity = 0.0;
+  s.residual_var = 0.0;
+  s.residual = 0.0;
+  s.updates = 1;
+  s.target_peak = 10.0;
+  s.motion = 100.0 * c.motion_min;
+  const SmnnEval still = net.Evaluate(s, s.origin + 0.5 * s.scale, 0.0);
+  ASSERT_GT(still.stiffness, 0.0);
+  ASSERT_TRUE(net.Identify(s, still, true).ok);
+  // The mean decays by (1 − 1/motion_samples) per still sample: from 100 × the bound to
+  // below it after ln(100)·motion_samples samples.
+  const int expected = static_cast<int>(std::ceil(std::log(100.0) / -std::log1p(-1.0 / c.motion_samples)));
+  int withheld_at = -1;
+  for (int i = 1; i <= 2 * expected && withheld_at < 0; ++i) {
+    const StiffnessEstimate k = net.Identify(s, still, true);
+    if (!k.ok) {
+      withheld_at = i;
+      EXPECT_EQ(k.k, still.stiffness);  // held
+    }
+  }
+  EXPECT_NEAR(withheld_at, expected, 1);
+  s.k_held = 1234.0;
+  EXPECT_EQ(net.Identify(s, still, true).k, 1234.0);
+  // Moving at 10 × the bound (in units of the scale per second) for one averaging length.
+  const SmnnEval moving = net.Evaluate(s, s.origin + 0.5 * s.scale, 10.0 * c.motion_min * s.scale);
+  StiffnessEstimate k;
+  for (int i = 0; i < static_cast<int>(c.motion_samples); ++i) k = net.Identify(s, moving, true);
+  EXPECT_TRUE(k.ok);
+  EXPECT_EQ(k.k, moving.stiffness);
 }
 
 // The map must fit the present force: |S| above fit_ratio × the peak force withholds k,
@@ -406,6 +446,7 @@ TEST(SmnnIdentifying, IdentifiedOnlyWhereTheMapFitsAndTheStiffnessIsPositive) {
   s.residual_var = 0.0;
   s.updates = 1;
   s.target_peak = 10.0;
+  s.motion = 1.0;  // a contact that has been moving (1 unit/s)
   const SmnnEval e = net.Evaluate(s, s.origin + 0.5 * s.scale, 0.0);
   ASSERT_GT(e.stiffness, 0.0);
   const double bound = net.params().confidence.fit_ratio * s.target_peak;

@@ -39,6 +39,8 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "confidence.residual_samples"), confidence.residual_samples, 1.0, 1e9);
   CheckRange(JoinPath(path, "confidence.activity_samples"), confidence.activity_samples, 1.0, 1e9);
   CheckRange(JoinPath(path, "confidence.fit_ratio"), confidence.fit_ratio, 0.0, 1.0);
+  CheckRange(JoinPath(path, "confidence.motion_min"), confidence.motion_min, 0.0, 1e3);
+  CheckRange(JoinPath(path, "confidence.motion_samples"), confidence.motion_samples, 1.0, 1e9);
   CheckRange(JoinPath(path, "dead_zone"), dead_zone, 0.0, 1.0);
   if (input.scale_force > 0.0 && input.origin_force > 0.0 && !(input.scale_force > input.origin_force)) {
     throw ParamError(JoinPath(path, "input.scale_force"), "must exceed input.origin_force (" +
@@ -56,6 +58,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.confidence.sd_ratio = 0.1;
   p.confidence.activity_samples = 2000;
   p.confidence.fit_ratio = 0.006;
+  p.confidence.motion_min = 0.01;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
   p.input.bias = true;
@@ -298,7 +301,14 @@ StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contac
   const bool confident = p_.metric == SmnnMetric::kEuclidean || out.sd <= p_.confidence.sd_ratio * std::abs(e.stiffness);
   const bool fits = p_.confidence.fit_ratio <= 0.0 || std::abs(s.residual) <= p_.confidence.fit_ratio * s.target_peak;
   const bool passive = p_.metric == SmnnMetric::kEuclidean || e.stiffness > 0.0;
-  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident && fits && passive;
+  // Information about ∂f/∂x comes only from a contact that moves: a held force fits the
+  // map at one point whatever its slope there, and σ_S² and the activity decay while it
+  // is held, so without this a step's plateau would be claimed at whatever k the impact left.
+  const double rate = std::abs(e.input(1)) * p_.input.velocity_scale / Scale(s);  // |ẋ|/scale
+  if (std::isfinite(rate)) s.motion += (rate - s.motion) / p_.confidence.motion_samples;
+  const bool moving = p_.metric == SmnnMetric::kEuclidean || p_.confidence.motion_min <= 0.0 ||
+                      s.motion >= p_.confidence.motion_min;
+  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident && fits && passive && moving;
   if (out.ok) {
     s.k_held = e.stiffness;
     s.identified = true;

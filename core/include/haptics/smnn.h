@@ -67,8 +67,11 @@
 // g_i = ∂τ_i/∂x = f'(a_i)·w1_i,x/scale. P is the inverse of the (forgotten) information
 // of the hidden outputs seen, so var(k) ≈ σ_S²·gᵀPg, σ_S² the recent variance of the
 // a-priori residual S (exponential average over `confidence.residual_samples`). k is
-// identified (`k_ok`) while in contact, k > 0, sd ≤ `confidence.sd_ratio`·|k| and the
-// map fits the present force, |S| ≤ `confidence.fit_ratio` × the peak force seen; otherwise
+// identified (`k_ok`) while in contact, k > 0, sd ≤ `confidence.sd_ratio`·|k|, the
+// map fits the present force, |S| ≤ `confidence.fit_ratio` × the peak force seen, and the
+// contact moves: the mean of |ẋ|/scale over `confidence.motion_samples` is at least
+// `confidence.motion_min` (1/s; a held force, e.g. a step's plateau, says nothing of the
+// slope, and its σ_S² falls to nothing while the map fits one point); otherwise
 // the published stiffness holds its last identified value (never wanders). The fit test
 // matters where the statistics cannot see a bad map: a relative sd is easily small on
 // an absurdly large |k|, and the averaged σ_S² lags a map that has just gone wrong here.
@@ -136,6 +139,8 @@ struct SmnnConfidence {
   double residual_samples = 1000;  //!< averaging length of σ_S² [samples]
   double activity_samples = 5000;  //!< averaging length of the learning activity Δk [samples]
   double fit_ratio = 0.0;          //!< > 0: identified only while |S| ≤ fit_ratio × peak |target| [-]
+  double motion_min = 0.0;         //!< > 0: identified only while the recent mean |ẋ|/scale ≥ this [1/s]
+  double motion_samples = 500;     //!< averaging length of |ẋ|/scale [samples]
 };
 
 enum class SmnnMetric {
@@ -199,6 +204,7 @@ struct SmnnState {
   double k_held = 0.0;        //!< last identified stiffness [N/m]
   double target_peak = 0.0;   //!< peak |target| since the (re)start [N]
   double activity = 0.0;      //!< recent mean Δk the learning makes at the present point [N/m per sample]
+  double motion = 0.0;        //!< recent mean |ẋ|/scale [1/s]
   double residual = 0.0;      //!< S of the last Learn (a priori) [N]
   bool identified = false;    //!< some stiffness identified since the last (re)start
 };
