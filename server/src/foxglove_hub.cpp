@@ -31,7 +31,7 @@ void FoxgloveHub::SyncExperiments(const std::vector<std::string>& ids) {
     std::lock_guard lock(mu_);
     bool changed = false;
     for (auto it = channels_.begin(); it != channels_.end();) {
-      if (std::find(ids.begin(), ids.end(), it->first) == ids.end()) {
+      if (!std::binary_search(ids.begin(), ids.end(), it->first)) {
         it = channels_.erase(it);
         changed = true;
       } else {

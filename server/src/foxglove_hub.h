@@ -84,8 +84,9 @@ struct FoxgloveLink {
 
 class FoxgloveHub {
  public:
-  //! Publisher: the experiments that exist now. New ones get a telemetry and a status
-  //! channel (ids never reused); gone ones lose theirs; clients are told.
+  //! Publisher: the experiments that exist now, `ids` sorted ascending (binary search:
+  //! each pass checks every channel). New ones get a telemetry and a status channel
+  //! (ids never reused); gone ones lose theirs; clients are told.
   void SyncExperiments(const std::vector<std::string>& ids);
   std::vector<foxglove::Channel> Channels() const;
 
