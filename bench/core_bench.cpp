@@ -4,6 +4,9 @@
 //   --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <memory>
+#include <vector>
+
 #include "haptics/config.h"
 #include "haptics/experiment.h"
 #include "haptics/smnn.h"
@@ -30,6 +33,25 @@ BENCHMARK_CAPTURE(BM_ExperimentStep, steel, "steel");
 // does): CPU time per step against the one-thread figure shows what the second core
 // costs the first (README, Sweeps). Process CPU time over both threads, wall time.
 BENCHMARK_CAPTURE(BM_ExperimentStep, gel_two_threads, "gel")->Threads(2)->MeasureProcessCPUTime()->UseRealTime();
+
+// What a real-time worker does at N = 256 on two cores: 128 experiments, each stepped
+// 10 times in turn (one 1-ms tick at 10 kHz), so each one's state has left the nearer
+// caches by its next turn. Time per step against BM_ExperimentStep/gel's is what the
+// cold state costs.
+void BM_ExperimentStepInTurn(benchmark::State& state) {
+  std::vector<std::unique_ptr<haptics::Experiment>> experiments;
+  for (int i = 0; i < 128; ++i) {
+    experiments.push_back(std::make_unique<haptics::Experiment>(Config("gel")));
+    for (int k = 0; k < 2000; ++k) experiments.back()->Step();  // into contact
+  }
+  for (auto _ : state) {
+    for (auto& e : experiments) {
+      for (int k = 0; k < 10; ++k) benchmark::DoNotOptimize(e->Step().k_nn);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * 128 * 10);
+}
+BENCHMARK(BM_ExperimentStepInTurn);
 
 // The SMNN alone: forward pass (8)-(9), stiffness (30) and one learning step, for the
 // default identifying law and for the paper's exact law.
