@@ -139,7 +139,8 @@ class Experiments {
   //! Operator input from a stream; false if the command queue is full or `id` is gone.
   bool SetLiveForce(const std::string& id, double force);
 
-  //! Every entry with a copy of its subscriber list (publisher, metrics, shutdown).
+  //! Every entry with a copy of its subscriber list (publisher, metrics, shutdown), in
+  //! ascending order of id.
   struct Snapshot {
     std::shared_ptr<ExperimentEntry> entry;
     std::vector<std::shared_ptr<Subscriber>> subs;

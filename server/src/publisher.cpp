@@ -44,11 +44,11 @@ void Publisher::Stop() {
 
 void Publisher::PublishOnce(std::int64_t now) {
   auto snapshot = experiments_.SnapshotAll();
-  // Sorted, so that each pass's "is it still there" checks are binary searches: a linear
-  // find per experiment was N² string comparisons a pass (65 000 at N = 256).
+  // In id order (SnapshotAll's), so that each pass's "is it still there" checks are
+  // binary searches: a linear find per experiment was N² string comparisons a pass
+  // (65 000 at N = 256).
   std::vector<std::string> ids;
   for (const auto& s : snapshot) ids.push_back(s.entry->id);
-  std::sort(ids.begin(), ids.end());  // already in order (a std::map's), so cheap
   const auto gone = [&](const std::string& id) { return !std::binary_search(ids.begin(), ids.end(), id); };
   foxglove_.SyncExperiments(ids);  // channels follow the experiments
   for (auto it = foxglove_status_ns_.begin(); it != foxglove_status_ns_.end();) {

@@ -23,7 +23,7 @@
 // kFlushBytes. What a write(2) has handed to the kernel survives a SIGKILL of the
 // server (the page cache outlives the process; a power loss is another matter: no
 // fsync), so after a crash the file holds every row up to the last flush, and at most
-// one cut line at its end. A row waits in the sink for the writer's next round
+// one cut row at its end. A row waits in the sink for the writer's next round
 // (kRoundNs), then at most kFlushInterval in the buffer. The publisher never formats
 // nor writes while the writer is merely late (a publisher that stood in after 50 ms
 // did so hundreds of times a run at 256 experiments). Only once a row has waited
