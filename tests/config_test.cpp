@@ -55,6 +55,7 @@ void ExpectSameSmnn(const SmnnParams& na, const SmnnParams& nb) {
   EXPECT_EQ(na.forgetting, nb.forgetting);
   EXPECT_EQ(na.metric_init, nb.metric_init);
   EXPECT_EQ(na.metric_trace_max, nb.metric_trace_max);
+  EXPECT_EQ(na.boundary_damping, nb.boundary_damping);
   EXPECT_EQ(na.input.position_offset, nb.input.position_offset);
   EXPECT_EQ(na.input.position_scale, nb.input.position_scale);
   EXPECT_EQ(na.input.velocity_scale, nb.input.velocity_scale);

@@ -325,27 +325,73 @@ TEST(SmnnIdentifying, StiffnessEqualsFiniteDifferenceInLatchedCoordinates) {
   EXPECT_LT(worst, 5e-10);
 }
 
-// (7') moves NNF at the current input by exactly −α·law_dt·sign(S): T_Hᵀ Δw2 =
-// −step·T_HᵀPT_H / (T_HᵀPT_H). With W1 fixed there is no second-order term.
+// (7') moves NNF at the current input by exactly −α·law_dt·sign(S)·q/(q + c(1 − |sign(S)|)),
+// q = T_HᵀPT_H: T_Hᵀ Δw2 = −step·q/(q + c(1 − |sign S|)). With c = 0 that is the paper's
+// −α·law_dt·sign(S); with W1 fixed there is no second-order term. Targets far from the
+// map (|S| ≫ σ) and inside the boundary layer both occur.
 TEST(SmnnIdentifying, InformationMetricStepIsExact) {
-  SmnnParams p = IdentifyingSmnnParams();
-  p.dead_zone = 0.0;  // the law itself (the dead zone has its own test)
-  const Smnn net(p);
-  SmnnState s = Latched(net, 1e-3, 2e-4);
-  std::mt19937_64 rng(11);
-  double worst = 0.0;
-  for (int i = 0; i < 200; ++i) {
-    const double x = s.origin + s.scale * std::uniform_real_distribution<double>(0.0, 1.0)(rng);
-    const double v = std::uniform_real_distribution<double>(-0.01, 0.01)(rng);
-    const double target = 0.1 + 6000.0 * (x - s.origin);  // always in contact
-    const SmnnEval before = net.Evaluate(s, x, v);
-    const double S = net.Learn(s, before, target);
-    const double expected = -p.alpha * p.law_dt * S / (std::abs(S) + p.sigma);
-    worst = std::max(worst, std::abs(net.Evaluate(s, x, v).force - before.force - expected));
+  for (const double damping : {0.0, IdentifyingSmnnParams().boundary_damping}) {
+    SmnnParams p = IdentifyingSmnnParams();
+    p.dead_zone = 0.0;  // the law itself (the dead zone has its own test)
+    p.boundary_damping = damping;
+    const Smnn net(p);
+    SmnnState s = Latched(net, 1e-3, 2e-4);
+    std::mt19937_64 rng(11);
+    double worst = 0.0, inside = 0.0;
+    for (int i = 0; i < 400; ++i) {
+      const double x = s.origin + s.scale * std::uniform_real_distribution<double>(0.01, 1.0)(rng);
+      const double v = std::uniform_real_distribution<double>(-0.01, 0.01)(rng);
+      const SmnnEval before = net.Evaluate(s, x, v);
+      // Half the targets within 2σ of the map, half up to 10 N away; a target that would
+      // end the contact (≤ 0.1 N) is replaced by one in contact, 6000 N/m from the origin.
+      const double offset = std::uniform_real_distribution<double>(-1.0, 1.0)(rng) * (i % 2 ? 2 * p.sigma : 10.0);
+      double target = before.force - offset;
+      if (target <= 0.1) target = 0.1 + 6000.0 * (x - s.origin);
+      const double q = before.hidden.dot(s.metric * before.hidden);
+      const double S = net.Learn(s, before, target);
+      const double sign = S / (std::abs(S) + p.sigma);
+      const double expected = -p.alpha * p.law_dt * sign * q / (q + damping * (1.0 - std::abs(sign)));
+      if (std::abs(S) < p.sigma) inside += 1.0;
+      worst = std::max(worst, std::abs(net.Evaluate(s, x, v).force - before.force - expected));
+    }
+    // Measured worst residual 4.7e-16 N (rounding); tolerance 5e-15 N, about 10x.
+    EXPECT_LT(worst, 5e-15) << "boundary_damping " << damping;
+    EXPECT_GT(inside, 50.0);
+    EXPECT_EQ(s.updates, 400);
   }
-  // Measured worst residual 4.7e-16 N (rounding); tolerance 5e-15 N, about 10x.
-  EXPECT_LT(worst, 5e-15);
-  EXPECT_EQ(s.updates, 200);
+}
+
+// Inside the boundary layer the damped step is smaller than the paper's wherever the
+// metric pins the map (q < c), and equal to it outside (|sign S| → 1): the averaging
+// never slows the reaching law.
+TEST(SmnnIdentifying, BoundaryDampingActsInsideTheLayerOnly) {
+  SmnnParams p = IdentifyingSmnnParams();
+  p.dead_zone = 0.0;
+  ASSERT_GT(p.boundary_damping, 0.0);
+  SmnnParams paper = p;
+  paper.boundary_damping = 0.0;
+  const Smnn damped(p), plain(paper);
+  SmnnState a = Latched(damped, 1e-3, 2e-4), b = Latched(plain, 1e-3, 2e-4);
+  // Pin the map at one point: many samples there make q small.
+  const double x = a.origin + 0.5 * a.scale;
+  for (int i = 0; i < 2000; ++i) {
+    const SmnnEval ea = damped.Evaluate(a, x, 0.0), eb = plain.Evaluate(b, x, 0.0);
+    damped.Learn(a, ea, 2.0);
+    plain.Learn(b, eb, 2.0);
+  }
+  const SmnnEval ea = damped.Evaluate(a, x, 0.0);
+  const double q = ea.hidden.dot(a.metric * ea.hidden);
+  ASSERT_LT(q, p.boundary_damping);
+  for (const double offset : {0.3 * p.sigma, 1000.0 * p.sigma}) {
+    SmnnState a1 = a, a0 = a;
+    const SmnnEval e = damped.Evaluate(a, x, 0.0);
+    damped.Learn(a1, e, e.force - offset);
+    plain.Learn(a0, e, e.force - offset);
+    const double moved_damped = damped.Evaluate(a1, x, 0.0).force - e.force;
+    const double moved_plain = plain.Evaluate(a0, x, 0.0).force - e.force;
+    const double sign = offset / (offset + p.sigma);
+    EXPECT_NEAR(moved_damped / moved_plain, q / (q + p.boundary_damping * (1.0 - sign)), 1e-9) << offset;
+  }
 }
 
 // Inside the dead zone (|S| < dead_zone × peak target) nothing learns; outside it the

@@ -141,6 +141,7 @@ void Fields(Io& io, Is<SmnnParams> auto& p) {
   io.Number("forgetting", p.forgetting);
   io.Number("metric_init", p.metric_init);
   io.Number("metric_trace_max", p.metric_trace_max);
+  io.Number("boundary_damping", p.boundary_damping);
   io.Enum("forgetting_mode", p.forgetting_mode,
           {{"exponential", SmnnForgetting::kExponential}, {"directional", SmnnForgetting::kDirectional}});
   io.Number("dead_zone", p.dead_zone);

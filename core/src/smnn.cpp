@@ -26,6 +26,7 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckPositive(JoinPath(path, "forgetting"), forgetting, 1.0);
   CheckPositive(JoinPath(path, "metric_init"), metric_init, 1e12);
   CheckRange(JoinPath(path, "metric_trace_max"), metric_trace_max, 1.0, 1e12);
+  CheckRange(JoinPath(path, "boundary_damping"), boundary_damping, 0.0, 1e6);
   CheckRange(JoinPath(path, "input.position_offset"), input.position_offset, -1.0, 1.0);
   CheckPositive(JoinPath(path, "input.position_scale"), input.position_scale, 1.0);
   CheckPositive(JoinPath(path, "input.velocity_scale"), input.velocity_scale, 100.0);
@@ -61,6 +62,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.confidence.motion_min = 0.01;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
+  p.boundary_damping = 0.1;
   p.input.bias = true;
   p.input.velocity_scale = 0.05;
   p.input.origin_force = 0.05;
@@ -168,7 +170,7 @@ double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
     ph.resize(p_.neurons);
     kernels_->times(s, p_.neurons, e.hidden.data(), ph.data());
     q = std::max(e.hidden.dot(ph), kNormFloor);
-    w2.noalias() -= (step / q) * ph;  // (7')
+    w2.noalias() -= (step / (q + p_.boundary_damping * (1.0 - std::abs(sign)))) * ph;  // (7')
   }
   const bool hidden_learns = p_.hidden_rate != 0.0;
   InputWeights w1;

@@ -8,7 +8,7 @@
 //   (6)  ẇ1_ij = −α sign(S) w2_i x_j / (XᵀX)                  (× hidden_rate)
 //   (6') ẇ1_ij = −α sign(S) w2_i f'(a_i) x_j / (XᵀX)           (hidden_slope)
 //   (7)  ẇ2_i  = −α sign(S) τ_Hi / (T_Hᵀ T_H)                  (metric = kEuclidean)
-//   (7') ẇ2    = −α sign(S) P T_H / (T_Hᵀ P T_H)                (metric = kInformation)
+//   (7') ẇ2    = −α sign(S) P T_H / (T_Hᵀ P T_H + c (1 − |sign(S)|))   (metric = kInformation)
 //   (30) k = ∂NNF/∂x = Σ_i w2_i f'(a_i) w1_i,pos / scale                 [N/m]
 //
 // Inputs X = [ (x − origin)/scale, ẋ/velocity_scale, (1) ]: the normalization is part
@@ -36,7 +36,21 @@
 // present sample: with slowly moving inputs the Euclidean law tracks F̂s by
 // re-shifting weights and ∂NNF/∂x is arbitrary; (7') tracks and identifies. The
 // division by λ is skipped while tr P > metric_trace_max·n·P0 (anti-windup for long
-// runs in directions the data never excites). With the information metric the
+// runs in directions the data never excites).
+//
+// Boundary-layer damping c (`boundary_damping`, 0: the normalization of (7') is q =
+// T_HᵀPT_H alone). Along (7') the output at the present input moves by
+// −α sign(S) dt · q/(q + c(1 − |sign(S)|)). Outside the boundary layer (|S| ≫ σ,
+// |sign(S)| → 1) that is the paper's −α sign(S) dt: the reaching law, the sliding
+// condition (5) and the bound (11) are unchanged. Inside it, with c = 0, every sample
+// removes a fixed share of its own residual however well past data pins the map there
+// (q small): the map tracks each sample's noise and ∂NNF/∂x wanders with it. With c > 0
+// the step there is the recursive-least-squares gain P T_H/(T_HᵀPT_H + c), c in the
+// place of λ (the sample's noise against the metric's prior): where the data already
+// pins the map the law averages new samples instead of tracking them, and where it
+// does not (q ≫ c) it learns as fast as before. 0.1 sits in the middle of the range
+// (0.05-0.3) where every group of the fidelity matrix improves; at 1 the averaging is
+// too slow to keep S within the fit test (README, Fidelity). With the information metric the
 // output weights are the only fast learners; hidden_rate scales (6) (0 keeps W1 at its
 // random initial value: a random-feature network).
 //
@@ -161,6 +175,7 @@ struct SmnnParams {
   double forgetting = 1.0;         //!< λ of the information metric, (0, 1] [-]
   double metric_init = 3.0;        //!< P0: P starts at P0·I [-]
   double metric_trace_max = 100.0; //!< forgetting paused while tr P > this·n·P0 [-] (exponential)
+  double boundary_damping = 0.0;   //!< c of (7'), damping inside the boundary layer (see header) [-]
   SmnnForgetting forgetting_mode = SmnnForgetting::kExponential;
   SmnnConfidence confidence;
   double dead_zone = 0.0;  //!< no learning while |S| < dead_zone × peak |target| since the (re)start [-]
