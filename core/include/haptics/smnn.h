@@ -68,8 +68,9 @@
 // input range). Learning starts once both are latched; the latched values live in the
 // state (Reset/Initial clears them).
 //
-// Directional forgetting (forgetting_mode = kDirectional, the default of the identifying
-// configuration). Exponential forgetting divides all of P by λ every sample, so P grows
+// Directional forgetting (forgetting_mode = kDirectional; the identifying configuration
+// keeps exponential forgetting: with directional forgetting its fidelity matrix medians are
+// worse, p90 17.0 → 24.7 %, wrong share 1.86 → 4.91 %). Exponential forgetting divides all of P by λ every sample, so P grows
 // in every direction the present data does not excite (a held force, a plateau, out of
 // contact) and the next corrections wander there: the long-run drift of k. Directional
 // forgetting (Bittanti, Bolzern and Campi, 1990) forgets only along the present hidden
