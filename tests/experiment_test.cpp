@@ -211,6 +211,40 @@ TEST(Experiment, ReIdentifiesAfterEachEnvironmentChange) {
   }
 }
 
+// Where in the operator's cycle the change falls decides how soon the next material is
+// identified: a change at a release makes the first press a whole new one, and the flag
+// comes back only as that press returns over depths already learned (about one period,
+// 1.33 s, of the paper's sinusoid); a change mid-press lets that partial press teach
+// the network first. Steel's segment is lengthened by 0-1.3 s (every 0.1 s) to move the
+// change to the sponge through one period. Measured: 0.15 s at 0, 0.57-0.60 s from 0.1 to
+// 1.2 s, 1.26 s at 1.3 s (without the boundary-layer damping 0.21, 0.61-0.63 and 1.06 s).
+// The bound is one period plus a margin; the dashboard test uses the same.
+TEST(Experiment, ReIdentifiesWhereverTheChangeFallsInTheCycle) {
+  double worst = 0.0;
+  for (int offset = 0; offset < 14; ++offset) {
+    Experiment e(Defaults());
+    e.SetEnvironment(MakePreset("gel", kDefaultSurface));
+    for (int i = 0; i < 60000; ++i) e.Step();
+    e.SetEnvironment(MakePreset("steel", kDefaultSurface));
+    for (int i = 0; i < 60000 + 1000 * offset; ++i) e.Step();
+    e.SetEnvironment(MakePreset("sponge", kDefaultSurface));
+    std::vector<TelemetryRecord> records;
+    for (int i = 0; i < 40000; ++i) records.push_back(e.Step());
+    std::size_t contact = 0;
+    for (std::size_t i = 1; i < records.size() && !contact; ++i) {
+      if (records[i].p > 0.0 && records[i - 1].p <= 0.0) contact = i;
+    }
+    ASSERT_GT(contact, 0u) << offset;
+    std::size_t ok = contact;
+    while (ok < records.size() && records[ok].k_ok == 0.0) ++ok;
+    ASSERT_LT(ok, records.size()) << "offset " << offset << ": never identified again";
+    const double reid = records[ok].t - records[contact].t;
+    std::printf("sponge after steel + %.1f s: k_ok back %.3f s after the next contact\n", 0.1 * offset, reid);
+    worst = std::max(worst, reid);
+  }
+  EXPECT_LE(worst, 1.5);
+}
+
 TEST(Experiment, LiveProfileFollowsSetLiveForce) {
   ExperimentConfig c = Defaults();
   c.operator_input.profile = LiveProfile{.initial = 1.5};

@@ -89,7 +89,9 @@ try {
   // decides whether the first presses after it are learned or restarted (re-id
   // 0.01-1.37 s, coverage 37-79 %, wrong 8.8-18 %, p50 5.4-17 %). There the median is
   // only held to not wrong (25 %); the deterministic core test holds steel tighter.
-  const BOUNDS = { reid_s: 1.0, coverage: 0.55, wrong: 0.10, p50: 0.10 };
+  // re-id within one operator period plus a margin: where the change falls in the cycle
+  // decides it (Experiment.ReIdentifiesWhereverTheChangeFallsInTheCycle: 0.15-1.26 s).
+  const BOUNDS = { reid_s: 1.5, coverage: 0.55, wrong: 0.10, p50: 0.10 };
   const STEEL = { reid_s: 2.0, coverage: 0.30, wrong: 0.25, p50: 0.25 };
 
   // Gel: from t = 0.5 s (the scorer's rule), then memorize what was recorded.
