@@ -269,6 +269,7 @@ TEST(Config, OutOfRangeRejected) {
   ExpectRejected(R"({"estimator": {"contact_force": -1}})", "estimator.contact_force");
   ExpectRejected(R"({"estimator": {"rls": {"forgetting": 2}}})", "estimator.rls.forgetting");
   ExpectRejected(R"({"estimator": {"smnn": {"alpha": 0}}})", "estimator.smnn.alpha");
+  ExpectRejected(R"({"estimator": {"smnn": {"boundary_damping": -0.1}}})", "estimator.smnn.boundary_damping");
   ExpectRejected(R"({"environment": {"type": "kelvin_voigt", "k": -1}})", "environment.k");
   ExpectRejected(R"({"environment": {"surface": 5}})", "environment.surface");
 }
