@@ -154,12 +154,16 @@ TEST_P(SmnnKernelTest, ForwardPassMatchesAStraightforwardImplementation) {
         dv_scale += std::abs(s.w2(i) * s.w1(i, 1));
       }
       const double scale = s.scale_latched ? s.scale : prm.input.position_scale;  // (30) is per metre
+      // The velocity unit follows the latched position unit when velocity_rate is set.
+      const double velocity_unit = s.scale_latched && prm.input.velocity_rate > 0.0 ? prm.input.velocity_rate * s.scale
+                                                                                   : prm.input.velocity_scale;
+      ASSERT_DOUBLE_EQ(e.input(1), p.v / velocity_unit);
       for (int i = 0; i < n; ++i) ASSERT_NEAR(e.hidden(i), tau(i), 1e-15) << i;
       ASSERT_NEAR(e.force, force, 1e-14 * force_scale);
       ASSERT_NEAR(e.stiffness * scale, dx, 1e-14 * dx_scale);
-      ASSERT_NEAR(e.damping * prm.input.velocity_scale, dv, 1e-14 * dv_scale);
+      ASSERT_NEAR(e.damping * velocity_unit, dv, 1e-14 * dv_scale);
       worst = std::max({worst, std::abs(e.force - force) / force_scale, std::abs(e.stiffness * scale - dx) / dx_scale,
-                        std::abs(e.damping * prm.input.velocity_scale - dv) / dv_scale});
+                        std::abs(e.damping * velocity_unit - dv) / dv_scale});
       if (prm.metric == SmnnMetric::kInformation) {
         const Eigen::MatrixXd P = s.metric.topLeftCorner(n, n);
         const double gpg = g.dot(P * g);

@@ -108,6 +108,7 @@ void Fields(Io& io, Is<InputScaling> auto& in) {
   io.Number("position_offset", in.position_offset);
   io.Number("position_scale", in.position_scale);
   io.Number("velocity_scale", in.velocity_scale);
+  io.Number("velocity_rate", in.velocity_rate);
   io.Bool("bias", in.bias);
   io.Number("origin_force", in.origin_force);
   io.Number("scale_force", in.scale_force);

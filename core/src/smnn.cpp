@@ -30,6 +30,7 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "input.position_offset"), input.position_offset, -1.0, 1.0);
   CheckPositive(JoinPath(path, "input.position_scale"), input.position_scale, 1.0);
   CheckPositive(JoinPath(path, "input.velocity_scale"), input.velocity_scale, 100.0);
+  CheckRange(JoinPath(path, "input.velocity_rate"), input.velocity_rate, 0.0, 1e6);
   CheckRange(JoinPath(path, "input.origin_force"), input.origin_force, 0.0, 1e3);
   CheckRange(JoinPath(path, "input.scale_force"), input.scale_force, 0.0, 1e3);
   CheckPositive(JoinPath(path, "input.scale_factor"), input.scale_factor, 1e3);
@@ -65,6 +66,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.boundary_damping = 0.1;
   p.input.bias = true;
   p.input.velocity_scale = 0.05;
+  p.input.velocity_rate = 300.0;
   p.input.origin_force = 0.05;
   p.input.scale_force = 1.0;
   p.input.scale_factor = 8.0;
@@ -127,7 +129,8 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
   e.x = x;
   e.input.resize(p_.inputs());
   e.input(0) = (x - Origin(s)) / scale;
-  e.input(1) = v / p_.input.velocity_scale;
+  const double velocity_scale = VelocityScale(s);
+  e.input(1) = v / velocity_scale;
   if (p_.input.bias) e.input(2) = 1.0;
   const int n = p_.neurons;
   e.hidden.resize(n);
@@ -139,7 +142,7 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
   const double dx = sums.dx, dv = sums.dv;
   // (30) through the chain rule: ∂NNF/∂x = Σ w2_i (1 − τ_i²) w1_i0 / scale.
   e.stiffness = dx / scale;
-  e.damping = dv / p_.input.velocity_scale;
+  e.damping = dv / velocity_scale;
   return e;
 }
 
@@ -306,7 +309,7 @@ StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contac
   // Information about ∂f/∂x comes only from a contact that moves: a held force fits the
   // map at one point whatever its slope there, and σ_S² and the activity decay while it
   // is held, so without this a step's plateau would be claimed at whatever k the impact left.
-  const double rate = std::abs(e.input(1)) * p_.input.velocity_scale / Scale(s);  // |ẋ|/scale
+  const double rate = std::abs(e.input(1)) * VelocityScale(s) / Scale(s);  // |ẋ|/scale
   if (std::isfinite(rate)) s.motion += (rate - s.motion) / p_.confidence.motion_samples;
   const bool moving = p_.metric == SmnnMetric::kEuclidean || p_.confidence.motion_min <= 0.0 ||
                       s.motion >= p_.confidence.motion_min;

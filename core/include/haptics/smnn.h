@@ -66,7 +66,13 @@
 // scale_factor·(x − origin) at the first sample whose target exceeds scale_force (the
 // penetration that produced a reference force, so every material spans a comparable
 // input range). Learning starts once both are latched; the latched values live in the
-// state (Reset/Initial clears them).
+// state (Reset/Initial clears them). velocity_rate > 0: once the position unit latches,
+// the velocity unit is velocity_rate × that unit (per second), so that every material
+// sees the same input geometry in velocity too; with a fixed velocity_scale a soft spring
+// (1 kN/m, pressed 13 mm at 40 mm/s) spans 0.8 velocity units and steel (0.13 mm at
+// 0.2 mm/s) 0.004, and ∂NNF/∂x trades against ∂NNF/∂ẋ along a trajectory on which x
+// and ẋ move together. 300/s sits in the middle of the range (100-1000/s) where every
+// group of the fidelity matrix improved over the fixed 0.05 m/s (README, Fidelity).
 //
 // Directional forgetting (forgetting_mode = kDirectional; the identifying configuration
 // keeps exponential forgetting: with directional forgetting its fidelity matrix medians are
@@ -134,7 +140,8 @@ using MetricMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kM
 struct InputScaling {
   double position_offset = 0.0;  //!< subtracted from x [m] (unless origin_force latches one)
   double position_scale = 1e-3;  //!< x units per unit input [m] (unless scale_force latches one)
-  double velocity_scale = 0.05;  //!< ẋ units per unit input [m/s]
+  double velocity_scale = 0.05;  //!< ẋ units per unit input [m/s] (unless velocity_rate > 0 and a unit latched)
+  double velocity_rate = 0.0;    //!< > 0: ẋ unit = this × the latched position unit [1/s]
   bool bias = true;              //!< append a constant input 1
   double origin_force = 0.0;     //!< > 0: origin = x where the target first exceeds this [N]
   double scale_force = 0.0;      //!< > 0: scale = scale_factor·(x − origin) where the target first exceeds this [N]
@@ -276,6 +283,9 @@ class Smnn {
  private:
   double Origin(const SmnnState& s) const { return s.origin_latched ? s.origin : p_.input.position_offset; }
   double Scale(const SmnnState& s) const { return s.scale_latched ? s.scale : p_.input.position_scale; }
+  double VelocityScale(const SmnnState& s) const {
+    return s.scale_latched && p_.input.velocity_rate > 0.0 ? p_.input.velocity_rate * s.scale : p_.input.velocity_scale;
+  }
   //! Back to the initial weights and metric, latches cleared (keeps the counters).
   void Restart(SmnnState& s) const;
   //! Latching of the contact-relative coordinates; true when this sample must not be learned.
