@@ -198,13 +198,13 @@ int main(int argc, char** argv) {
     const Group& g;
     double median_p90, median_coverage, median_wrong;
   };
-  const Limit limits[] = {{"preset", preset, 0.15, 0.88, 0.015}, {"matrix", matrix, 0.18, 0.80, 0.015}};
+  const Limit limits[] = {{"preset", preset, 0.125, 0.90, 0.01}, {"matrix", matrix, 0.125, 0.80, 0.01}};
   const bool judged = seeds == 3 && duration == 10.0 && common_sets.empty();
   bool ok = true;
   for (const Limit& l : limits) {
     const double p90 = haptics::Median(l.g.p90), cov = haptics::Median(l.g.coverage), wrong = haptics::Median(l.g.wrong);
     const bool pass = p90 <= l.median_p90 && cov >= l.median_coverage && wrong <= l.median_wrong;
-    std::printf("group %-6s: median over cases of worst p90 %.1f%% (limit %.0f%%), coverage %.1f%% (limit %.0f%%), "
+    std::printf("group %-6s: median over cases of worst p90 %.1f%% (limit %.1f%%), coverage %.1f%% (limit %.0f%%), "
                 "wrong %.2f%% (limit %.1f%%); RLS median p90 %.1f%%; issue targets missed in %d of %zu cases: %s\n",
                 l.name, 100 * p90, 100 * l.median_p90, 100 * cov, 100 * l.median_coverage, 100 * wrong,
                 100 * l.median_wrong, 100 * haptics::Median(l.g.rls_p90), l.g.target_misses, l.g.p90.size(),
