@@ -15,9 +15,10 @@ Kelvin-Voigt's. Steel misses the first target: with the boundary-layer damping t
 settles on the network's least-squares compromise across the 0.05 mm jump (p90 about
 20 %, where the first minute's is 16 %); the test prints MISSED for it and holds the
 level it settles at: the last minute's p90 at most 22 %, wrong share at most 9 %,
-coverage at least 85 %. Measured (README table): p90 first / last minute gel 4.4 / 4.1 %,
-sponge 4.3 / 3.5 % (RLS 57.9 %), steel 16.4 / 20.1 %; wrong share sponge 0.03 / 0.90 %,
-steel 2.87 / 7.84 %; coverage in the last minute gel 99 %, sponge 97 %, steel 88 %.
+coverage at least 85 %. Measured (README table): p90 first / last minute gel 3.9 / 5.0 %,
+sponge 3.6 / 2.8 % (RLS 57.9 %), steel 16.2 / 19.5 %; wrong share gel and sponge 0 / 0 %,
+steel 2.78 / 7.67 %; coverage in the last minute gel 99 %, sponge 98 %, steel 89 %; gel's
+tenth-minute median 2.1 %.
 """
 import json
 import subprocess
