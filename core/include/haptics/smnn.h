@@ -11,7 +11,7 @@
 //   (7') ẇ2    = −α sign(S) P T_H / (T_Hᵀ P T_H + c (1 − |sign(S)|))   (metric = kInformation)
 //   (30) k = ∂NNF/∂x = Σ_i w2_i f'(a_i) w1_i,pos / scale                 [N/m]
 //
-// Inputs X = [ (x − origin)/scale, ẋ/velocity_scale, (1) ]: the normalization is part
+// Inputs X = [ (x − origin)/scale, ẋ/velocity unit, (1) ]: the normalization is part
 // of the network, and (30) differentiates through it. The optional bias input is 1.
 // Both laws use the weights of the same instant. With the defaults every law and
 // input is exactly the paper's (origin = position_offset, scale = position_scale,
@@ -49,7 +49,7 @@
 // place of λ (the sample's noise against the metric's prior): where the data already
 // pins the map the law averages new samples instead of tracking them, and where it
 // does not (q ≫ c) it learns as fast as before. 0.1 sits in the middle of the range
-// (0.05-0.3) where every group of the fidelity matrix improves; at 1 the averaging is
+// (0.03-0.5) where every group of the fidelity matrix improved; at 1 the averaging is
 // too slow to keep S within the fit test (README, Fidelity). With the information metric the
 // output weights are the only fast learners; hidden_rate scales (6) (0 keeps W1 at its
 // random initial value: a random-feature network).
@@ -75,8 +75,9 @@
 // group of the fidelity matrix improved over the fixed 0.05 m/s (README, Fidelity).
 //
 // Directional forgetting (forgetting_mode = kDirectional; the identifying configuration
-// keeps exponential forgetting: with directional forgetting its fidelity matrix medians are
-// worse, p90 17.0 → 24.7 %, wrong share 1.86 → 4.91 %). Exponential forgetting divides all of P by λ every sample, so P grows
+// keeps exponential forgetting: with directional forgetting its fidelity matrix medians
+// were worse, p90 17.0 → 24.7 %, wrong share 1.86 → 4.91 %, measured with the fixed
+// velocity unit). Exponential forgetting divides all of P by λ every sample, so P grows
 // in every direction the present data does not excite (a held force, a plateau, out of
 // contact) and the next corrections wander there: the long-run drift of k. Directional
 // forgetting (Bittanti, Bolzern and Campi, 1990) forgets only along the present hidden
