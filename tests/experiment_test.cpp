@@ -212,13 +212,14 @@ TEST(Experiment, ReIdentifiesAfterEachEnvironmentChange) {
 }
 
 // Where in the operator's cycle the change falls decides how soon the next material is
-// identified: a change at a release makes the first press a whole new one, and the flag
-// comes back only as that press returns over depths already learned (about one period,
-// 1.33 s, of the paper's sinusoid); a change mid-press lets that partial press teach
-// the network first. Steel's segment is lengthened by 0-1.3 s (every 0.1 s) to move the
-// change to the sponge through one period. Measured: 0.15 s at 0, 0.57-0.60 s from 0.1 to
-// 1.2 s, 1.26 s at 1.3 s (without the boundary-layer damping 0.21, 0.61-0.63 and 1.06 s).
-// The bound is one period plus a margin; the dashboard test uses the same.
+// identified: a change at a release makes the first press a whole new one (with the fixed
+// velocity unit the flag came back only as that press returned over depths already
+// learned, about one period, 1.33 s, of the paper's sinusoid); a change mid-press lets
+// that partial press teach the network first. Steel's segment is lengthened by 0-1.3 s
+// (every 0.1 s) to move the change to the sponge through one period. Measured: 0.13 s at
+// 0, 0.57-0.58 s from 0.1 to 1.2 s, 0.63 s at 1.3 s (fixed velocity unit: 0.15, 0.57-0.60,
+// 1.26 s; neither change: 0.21, 0.61-0.63, 1.06 s). The bound is one period plus a margin;
+// the dashboard test uses the same.
 TEST(Experiment, ReIdentifiesWhereverTheChangeFallsInTheCycle) {
   double worst = 0.0;
   for (int offset = 0; offset < 14; ++offset) {

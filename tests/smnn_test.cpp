@@ -354,7 +354,8 @@ TEST(SmnnIdentifying, InformationMetricStepIsExact) {
       if (std::abs(S) < p.sigma) inside += 1.0;
       worst = std::max(worst, std::abs(net.Evaluate(s, x, v).force - before.force - expected));
     }
-    // Measured worst residual 4.7e-16 N (rounding); tolerance 5e-15 N, about 10x.
+    // Measured worst residual 1.7e-15 N (c = 0) and 1.4e-15 N (c = 0.1), rounding (4.7e-16 N
+    // over the former 200 in-contact targets alone); tolerance 5e-15 N, about 3x.
     EXPECT_LT(worst, 5e-15) << "boundary_damping " << damping;
     EXPECT_GT(inside, 50.0);
     EXPECT_EQ(s.updates, 400);

@@ -90,7 +90,8 @@ try {
   // 0.01-1.37 s, coverage 37-79 %, wrong 8.8-18 %, p50 5.4-17 %). There the median is
   // only held to not wrong (25 %); the deterministic core test holds steel tighter.
   // re-id within one operator period plus a margin: where the change falls in the cycle
-  // decides it (Experiment.ReIdentifiesWhereverTheChangeFallsInTheCycle: 0.15-1.26 s).
+  // decides it (Experiment.ReIdentifiesWhereverTheChangeFallsInTheCycle: 0.13-0.63 s, 1.26 s at worst with
+  // the fixed velocity unit).
   const BOUNDS = { reid_s: 1.5, coverage: 0.55, wrong: 0.10, p50: 0.10 };
   const STEEL = { reid_s: 2.0, coverage: 0.30, wrong: 0.25, p50: 0.25 };
 
