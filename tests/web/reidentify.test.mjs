@@ -101,6 +101,11 @@ try {
   judge(score('gel', await rows(0, tEnd), null), { ...BOUNDS, reid_s: 0 });
   await page.fill('#mem-epochs', '60');
   await page.click('#btn-memorize');
+  // The job copies the recording when the server accepts it; the page shows its first
+  // progress line only after that. Applying steel before it raced the POST: a loaded
+  // machine let the copy take steel rows too, and the network imitated gel with a steel
+  // wall near the surface (re-id 2.3 s, coverage 57 % in one CI run).
+  await page.waitForFunction(() => /epoch/.test(document.getElementById('mem-text').textContent), null, { timeout: 30_000 });
 
   // Applies a material through the page; resolves with the simulated time at which the
   // server reports it (the change took effect at or before it).
@@ -117,15 +122,20 @@ try {
     await waitFor(async () => (await lastT()) > tChange + SEGMENT_S, { timeout: 30_000, what: `${SEGMENT_S} s of ${name}` });
     tEnd = await lastT();
     judge(score(name, await rows(tChange, tEnd), tChange), bounds);
+    return tChange;
   };
   const preset = (name) => async () => {
     await page.selectOption('#mat-type', `preset:${name}`);
     await page.click('#btn-material');
   };
-  await segment('steel', preset('steel'), (e) => e.name === 'steel', STEEL);
+  const tSteel = await segment('steel', preset('steel'), (e) => e.name === 'steel', STEEL);
   await segment('sponge', preset('sponge'), (e) => e.name === 'sponge', BOUNDS);
   await page.waitForSelector('#mem-text:has-text("done")', { timeout: 60_000 });
   await page.waitForSelector('#btn-imitate:not([disabled])');
+  // The network imitates gel: every row it was trained on was recorded before steel.
+  const model = (await h.rest('GET', '/experiments/default/model')).body;
+  h.check('the memorized network saw gel rows only', model.metadata.rows <= Math.round(tSteel * 1000) + 1,
+    `${model.metadata.rows} rows, steel from t = ${tSteel.toFixed(3)} s`);
   await segment('memorized network', () => page.click('#btn-imitate'), (e) => e.type === 'network', BOUNDS);
   await sleep(200);
   h.check('no console errors', h.consoleErrors.length === 0, h.consoleErrors.join(' | '));
