@@ -6,8 +6,9 @@
 // Quick mode (CTest): seeds 1-3, 10 s per run. --full: seeds 1-10 (the README table).
 // --set applies to every case before its own settings (to score a variant of the
 // estimator over the whole matrix).
-// Prints one row per case (worst over seeds of the SMNN's p90, coverage and wrong
-// share; RLS and Hunt-Crossley p90 beside), then the group summaries, and exits 1 when
+// Prints one row per case (worst over seeds of the SMNN's p90 over all contact, its p90
+// in the worst band, coverage and wrong share; RLS and Hunt-Crossley p90 beside), then
+// the group summaries, and exits 1 when
 // a group breaks its regression limit (limits at the bottom of this file: the measured
 // figures with a margin, so that a broken estimator fails while seed noise does not).
 // The issue's targets are printed beside as met/missed; they do not set the exit code
@@ -110,7 +111,10 @@ std::vector<Case> Matrix() {
 }
 
 struct Worst {
-  double p90 = 0, coverage = 1, wrong = 0, rls_p90 = 0, hc_p90 = 0;
+  double run_p90 = 0;   // p90 over all identified contact
+  double band_p90 = 0;  // p90 in the worst band (0 without bands)
+  double coverage = 1, wrong = 0, rls_p90 = 0, hc_p90 = 0;
+  double p90() const { return std::max(run_p90, band_p90); }
   bool any_identified = true;
 };
 
@@ -147,10 +151,11 @@ int main(int argc, char** argv) {
   }
   const std::vector<Case> cases = Matrix();
   std::printf("fidelity: %zu cases x seeds 1-%d x %.0f s%s\n", cases.size(), seeds, duration, full ? " (full)" : "");
-  const char* fmt = markdown ? "| %-26s | %6.1f%% | %5.1f%% | %5.2f%% | %6.1f%% | %6.1f%% |\n"
-                             : "%-26s smnn p90 %6.1f%%  coverage %5.1f%%  wrong %5.2f%%  | rls p90 %6.1f%%  hc p90 %6.1f%%\n";
+  const char* fmt = markdown ? "| %-26s | %6.1f%% | %6.1f%% | %5.1f%% | %5.2f%% | %6.1f%% | %6.1f%% |\n"
+                             : "%-26s smnn p90 %6.1f%%  band p90 %6.1f%%  coverage %5.1f%%  wrong %5.2f%%  | rls p90 %6.1f%%  "
+                               "hc p90 %6.1f%%\n";
   if (markdown) {
-    std::printf("| case | smnn p90 | coverage | wrong | rls p90 | hc p90 |\n|---|---|---|---|---|---|\n");
+    std::printf("| case | smnn p90 | band p90 | coverage | wrong | rls p90 | hc p90 |\n|---|---|---|---|---|---|---|\n");
   }
   struct Group {
     std::vector<double> p90, coverage, wrong, rls_p90;
@@ -170,24 +175,29 @@ int main(int argc, char** argv) {
       j["seed"] = seed;
       const haptics::RunOutput run = haptics::Run(haptics::LoadExperimentConfig(j), duration);
       const haptics::RunScore s = haptics::ScoreRun(run.records, c.bands);
-      double p90 = Nz(s.k.smnn.k_err_p90);
-      for (const haptics::BandScore& b : s.bands) p90 = std::max(p90, b.k.smnn.identified ? b.k.smnn.k_err_p90 : 0.0);
-      w.p90 = std::max(w.p90, p90);
+      w.run_p90 = std::max(w.run_p90, run.fault ? 1e9 : Nz(s.k.smnn.k_err_p90));
+      for (const haptics::BandScore& b : s.bands) {
+        if (b.k.smnn.identified) w.band_p90 = std::max(w.band_p90, b.k.smnn.k_err_p90);
+      }
       w.coverage = std::min(w.coverage, s.k.smnn.coverage);
       w.wrong = std::max(w.wrong, s.k.smnn.wrong_share);
       w.rls_p90 = std::max(w.rls_p90, Nz(s.k.rls.k_err_p90));
       w.hc_p90 = std::max(w.hc_p90, Nz(s.k.hc.k_err_p90));
-      if (run.fault) w.p90 = 1e9;
     }
-    std::printf(fmt, c.name.c_str(), 100 * std::min(w.p90, 99.99), 100 * w.coverage, 100 * w.wrong,
+    std::printf(fmt, c.name.c_str(), 100 * std::min(w.run_p90, 99.99), 100 * std::min(w.band_p90, 99.99),
+                100 * w.coverage, 100 * w.wrong,
                 100 * std::min(w.rls_p90, 99.99), 100 * std::min(w.hc_p90, 99.99));
     Group& g = c.group == "preset" ? preset : matrix;
-    g.p90.push_back(w.p90);
+    g.p90.push_back(w.p90());
     if (c.excites) g.coverage.push_back(w.coverage);
     g.wrong.push_back(w.wrong);
     g.rls_p90.push_back(w.rls_p90);
-    const bool met = c.group == "preset" ? (w.p90 <= 0.10 && w.coverage >= 0.90 && w.wrong <= 0.01)
-                                         : (w.wrong <= 0.01 && (!c.excites || (w.coverage >= 0.70 && w.p90 <= 0.15)));
+    // The issue's targets. Presets: p90 over all contact ≤ 10 %, every band's ≤ 15 %,
+    // coverage ≥ 90 %, wrong ≤ 1 %. Matrix: p90 ≤ 15 %, read here for all contact and
+    // for every band alike, coverage ≥ 70 % where the input excites, wrong ≤ 1 %.
+    const bool met = c.group == "preset"
+                         ? (w.run_p90 <= 0.10 && w.band_p90 <= 0.15 && w.coverage >= 0.90 && w.wrong <= 0.01)
+                         : (w.wrong <= 0.01 && (!c.excites || (w.coverage >= 0.70 && w.p90() <= 0.15)));
     if (!met) ++g.target_misses;
   }
   // Regression limits: the quick mode's measured group figures (seeds 1-3) with a
@@ -204,7 +214,7 @@ int main(int argc, char** argv) {
   for (const Limit& l : limits) {
     const double p90 = haptics::Median(l.g.p90), cov = haptics::Median(l.g.coverage), wrong = haptics::Median(l.g.wrong);
     const bool pass = p90 <= l.median_p90 && cov >= l.median_coverage && wrong <= l.median_wrong;
-    std::printf("group %-6s: median over cases of worst p90 %.1f%% (limit %.1f%%), coverage %.1f%% (limit %.0f%%), "
+    std::printf("group %-6s: median over cases of worst p90 (all contact or band) %.1f%% (limit %.1f%%), coverage %.1f%% (limit %.0f%%), "
                 "wrong %.2f%% (limit %.1f%%); RLS median p90 %.1f%%; issue targets missed in %d of %zu cases: %s\n",
                 l.name, 100 * p90, 100 * l.median_p90, 100 * cov, 100 * l.median_coverage, 100 * wrong,
                 100 * l.median_wrong, 100 * haptics::Median(l.g.rls_p90), l.g.target_misses, l.g.p90.size(),
