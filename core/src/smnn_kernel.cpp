@@ -25,7 +25,7 @@ using V4Bits = long long __attribute__((vector_size(32)));
   return (V4)(((V4Bits)yes & mask) | ((V4Bits)no & ~mask));
 }
 
-// tanh on four lanes, f = tanh of (8), with a relative error of a few units in the last
+// tanh on four lanes (Tanh4), f = tanh of (8), with a relative error of a few units in the last
 // place everywhere (tests: SmnnKernel.TanhIsWithinRoundingOfTheExactValue):
 //
 //   tanh|a| = −m / (m + 2),  m = e^{−2|a|} − 1,  sign restored from a
@@ -38,40 +38,53 @@ using V4Bits = long long __attribute__((vector_size(32)));
 // small |a| keep their full relative accuracy. NaN propagates, ±0 and ±inf map to
 // ±0 and ±1. Only +, −, ×, ÷ and bit operations: the result is the same on every
 // instruction set.
-[[gnu::always_inline]] inline V4 Tanh4(V4 a) {
+//
+// TanhBlocks<B> takes B vectors at once, each step applied to all of them before the
+// next: each constant is then broadcast once and used B times while live (one block at
+// a time, the compiler kept every constant for the next block and spilled most of them
+// to the stack: about 50 instructions a forward pass at 12 neurons), and the B Horner
+// chains overlap. Every lane's arithmetic is the same as one block alone.
+template <int B>
+[[gnu::always_inline]] inline void TanhBlocks(V4* v) {
   constexpr double kClamp = 20.0;
   constexpr double kLog2e = 0x1.71547652b82fep0;
   constexpr double kLn2Hi = 0x1.62e42fee00000p-1;  // 33 significant bits
   constexpr double kLn2Lo = 0x1.a39ef35793c76p-33;
   constexpr double kRound = 0x1.8p52;  // adding it rounds |x| < 2^51 to an integer
   constexpr long long kSign = static_cast<long long>(0x8000000000000000ULL);
-  const V4Bits sign = (V4Bits)a & kSign;
-  V4 x = (V4)((V4Bits)a & ~kSign);  // |a|
-  x = Select(x > kClamp, V4{} + kClamp, x);
-  const V4 y = -2.0 * x;  // exact
-  V4 kd = y * kLog2e + kRound;
-  const V4Bits k_bits = (V4Bits)kd;  // k in the low bits
-  kd -= kRound;                       // k as a double, exact
-  const V4 r = (y - kd * kLn2Hi) - kd * kLn2Lo;
-  // Σ_{j=0}^{12} r^j/(j+1)!, Horner.
-  V4 q = V4{} + 1.0 / 6227020800.0;
-  q = q * r + 1.0 / 479001600.0;
-  q = q * r + 1.0 / 39916800.0;
-  q = q * r + 1.0 / 3628800.0;
-  q = q * r + 1.0 / 362880.0;
-  q = q * r + 1.0 / 40320.0;
-  q = q * r + 1.0 / 5040.0;
-  q = q * r + 1.0 / 720.0;
-  q = q * r + 1.0 / 120.0;
-  q = q * r + 1.0 / 24.0;
-  q = q * r + 1.0 / 6.0;
-  q = q * r + 0.5;
-  q = q * r + 1.0;
-  const V4 em1 = r * q;                                          // e^r − 1
-  const V4 scale = (V4)((k_bits << 52) + (1023LL << 52));        // 2^k, −58 ≤ k ≤ 0
-  const V4 m = scale * em1 + (scale - 1.0);                      // e^y − 1
-  const V4 t = -m / (m + 2.0);                                   // ≥ 0
-  return (V4)(((V4Bits)t & ~kSign) | sign);
+  // Σ_{j=0}^{12} r^j/(j+1)!, highest power first (Horner).
+  constexpr double kTaylor[] = {1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0,
+                                1.0 / 362880.0,     1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,
+                                1.0 / 120.0,        1.0 / 24.0,        1.0 / 6.0,        0.5,
+                                1.0};
+  V4Bits sign[B], k_bits[B];
+  V4 r[B], q[B];
+  for (int i = 0; i < B; ++i) {
+    sign[i] = (V4Bits)v[i] & kSign;
+    V4 x = (V4)((V4Bits)v[i] & ~kSign);  // |a|
+    x = Select(x > kClamp, V4{} + kClamp, x);
+    const V4 y = -2.0 * x;  // exact
+    V4 kd = y * kLog2e + kRound;
+    k_bits[i] = (V4Bits)kd;  // k in the low bits
+    kd -= kRound;            // k as a double, exact
+    r[i] = (y - kd * kLn2Hi) - kd * kLn2Lo;
+    q[i] = V4{} + kTaylor[0];
+  }
+  for (int j = 1; j < 13; ++j) {
+    for (int i = 0; i < B; ++i) q[i] = q[i] * r[i] + kTaylor[j];
+  }
+  for (int i = 0; i < B; ++i) {
+    const V4 em1 = r[i] * q[i];                                      // e^r − 1
+    const V4 scale = (V4)((k_bits[i] << 52) + (1023LL << 52));       // 2^k, −58 ≤ k ≤ 0
+    const V4 m = scale * em1 + (scale - 1.0);                        // e^y − 1
+    const V4 t = -m / (m + 2.0);                                     // ≥ 0
+    v[i] = (V4)(((V4Bits)t & ~kSign) | sign[i]);
+  }
+}
+
+[[gnu::always_inline]] inline V4 Tanh4(V4 a) {
+  TanhBlocks<1>(&a);
+  return a;
 }
 
 // Σ of the four lanes, in a fixed order.
@@ -93,11 +106,27 @@ template <int kN>
   const double* w1b = w1 + 2 * n;
   const V4 zero{0.0, 0.0, 0.0, 0.0};
   V4 force = zero, dx = zero, dv = zero;
+  // A fixed neuron count: every block's activation first, then their tanh together.
+  constexpr int kBlocks = kN / kLanes;
+  V4 activation[kBlocks > 0 ? kBlocks : 1];
+  if constexpr (kBlocks > 0) {
+    for (int k = 0; k < kBlocks; ++k) {
+      const int b = k * kLanes;
+      activation[k] = Load(w1x + b) * x0 + Load(w1v + b) * x1;
+      if (bias) activation[k] += Load(w1b + b);
+    }
+    TanhBlocks<kBlocks>(activation);  // (8)
+  }
   for (int b = 0; b < vector_end; b += kLanes) {
     const V4 wx = Load(w1x + b), wv = Load(w1v + b), wo = Load(w2 + b);
-    V4 a = wx * x0 + wv * x1;
-    if (bias) a += Load(w1b + b);
-    const V4 t = Tanh4(a);  // (8)
+    V4 t;
+    if constexpr (kBlocks > 0) {
+      t = activation[b / kLanes];
+    } else {
+      V4 a = wx * x0 + wv * x1;
+      if (bias) a += Load(w1b + b);
+      t = Tanh4(a);  // (8)
+    }
     Store(tau + b, t);
     force += wo * t;                // (9)
     const V4 slope = 1.0 - t * t;  // f'(a_i)
