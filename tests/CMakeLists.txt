@@ -58,6 +58,10 @@ target_link_libraries(fidelity PRIVATE haptics_core)
 target_compile_options(fidelity PRIVATE ${HAPTICS_WARNINGS})
 add_test(NAME fidelity COMMAND fidelity)
 set_tests_properties(fidelity PROPERTIES TIMEOUT 300)
+# The full mode (seeds 1-10, the README's table, about 20 s): every case that meets the
+# issue's targets there keeps meeting them.
+add_test(NAME fidelity_full COMMAND fidelity --full)
+set_tests_properties(fidelity_full PROPERTIES TIMEOUT 300)
 # Ten-minute runs of each preset: the stiffness holds (tests/long_run_test.py).
 add_test(NAME long_runs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/long_run_test.py $<TARGET_FILE:hapticsim>)
 set_tests_properties(long_runs PROPERTIES TIMEOUT 600)

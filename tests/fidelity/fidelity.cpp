@@ -11,8 +11,8 @@
 // the group summaries, and exits 1 when
 // a group breaks its regression limit (limits at the bottom of this file: the measured
 // figures with a margin, so that a broken estimator fails while seed noise does not).
-// The issue's targets are printed beside as met/missed; they do not set the exit code
-// until they are met.
+// The issue's targets are printed beside each case as met/missed. In the full mode as
+// shipped (no --set) it also exits 1 when a case of kMeetsTargets misses them.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -120,6 +120,34 @@ struct Worst {
 
 double Nz(double v) { return std::isfinite(v) ? v : 1e9; }  // no identified sample: worst
 
+// The cases that meet every issue target in the full mode (seeds 1-10, 10 s), held
+// there: --full fails when one of them stops meeting them (a ratchet; add a case when
+// it starts to). Filled from `fidelity --full`.
+const std::vector<std::string> kMeetsTargets = {
+    "sponge",
+    "kv k=10000 b=0",
+    "kv k=200000 b=0",
+    "hc n=1 k=6e3",
+    "hc n=1.4 k=9e4",
+    "hc n=1.5 k=2.5e5",
+    "hc n=2 k=3e6",
+    "gel surface 0 mm",
+    "gel surface 3 mm",
+    "gel surface 5 mm",
+    "gel amplitude 0.50",
+    "gel amplitude 2.00",
+    "gel omega 1.00",
+    "gel chirp",
+    "gel table",
+    "gel mass 0.09",
+    "gel mass 0.15",
+    "sponge amplitude 2.00",
+    "sponge step",
+    "sponge mass 0.09",
+    "sponge mass 0.15",
+    "steel amplitude 0.50",
+    "steel step"};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -151,12 +179,16 @@ int main(int argc, char** argv) {
   }
   const std::vector<Case> cases = Matrix();
   std::printf("fidelity: %zu cases x seeds 1-%d x %.0f s%s\n", cases.size(), seeds, duration, full ? " (full)" : "");
-  const char* fmt = markdown ? "| %-26s | %6.1f%% | %6.1f%% | %5.1f%% | %5.2f%% | %6.1f%% | %6.1f%% |\n"
+  const char* fmt = markdown ? "| %-26s | %6.1f%% | %6.1f%% | %5.1f%% | %5.2f%% | %6.1f%% | %6.1f%% | %s |\n"
                              : "%-26s smnn p90 %6.1f%%  band p90 %6.1f%%  coverage %5.1f%%  wrong %5.2f%%  | rls p90 %6.1f%%  "
-                               "hc p90 %6.1f%%\n";
+                               "hc p90 %6.1f%%  | targets %s\n";
   if (markdown) {
-    std::printf("| case | smnn p90 | band p90 | coverage | wrong | rls p90 | hc p90 |\n|---|---|---|---|---|---|---|\n");
+    std::printf("| case | smnn p90 | band p90 | coverage | wrong | rls p90 | hc p90 | issue targets |\n"
+                "|---|---|---|---|---|---|---|---|\n");
   }
+  // The full mode as shipped holds every case that meets the issue's targets there.
+  const bool ratchet = seeds == 10 && duration == 10.0 && common_sets.empty();
+  bool ratchet_ok = true;
   struct Group {
     std::vector<double> p90, coverage, wrong, rls_p90;
     int target_misses = 0;
@@ -184,20 +216,27 @@ int main(int argc, char** argv) {
       w.rls_p90 = std::max(w.rls_p90, Nz(s.k.rls.k_err_p90));
       w.hc_p90 = std::max(w.hc_p90, Nz(s.k.hc.k_err_p90));
     }
-    std::printf(fmt, c.name.c_str(), 100 * std::min(w.run_p90, 99.99), 100 * std::min(w.band_p90, 99.99),
-                100 * w.coverage, 100 * w.wrong,
-                100 * std::min(w.rls_p90, 99.99), 100 * std::min(w.hc_p90, 99.99));
-    Group& g = c.group == "preset" ? preset : matrix;
-    g.p90.push_back(w.p90());
-    if (c.excites) g.coverage.push_back(w.coverage);
-    g.wrong.push_back(w.wrong);
-    g.rls_p90.push_back(w.rls_p90);
     // The issue's targets. Presets: p90 over all contact ≤ 10 %, every band's ≤ 15 %,
     // coverage ≥ 90 %, wrong ≤ 1 %. Matrix: p90 ≤ 15 %, read here for all contact and
     // for every band alike, coverage ≥ 70 % where the input excites, wrong ≤ 1 %.
     const bool met = c.group == "preset"
                          ? (w.run_p90 <= 0.10 && w.band_p90 <= 0.15 && w.coverage >= 0.90 && w.wrong <= 0.01)
                          : (w.wrong <= 0.01 && (!c.excites || (w.coverage >= 0.70 && w.p90() <= 0.15)));
+    std::printf(fmt, c.name.c_str(), 100 * std::min(w.run_p90, 99.99), 100 * std::min(w.band_p90, 99.99),
+                100 * w.coverage, 100 * w.wrong, 100 * std::min(w.rls_p90, 99.99), 100 * std::min(w.hc_p90, 99.99),
+                met ? "met" : "missed");
+    if (ratchet && !met && std::find(kMeetsTargets.begin(), kMeetsTargets.end(), c.name) != kMeetsTargets.end()) {
+      std::printf("  FAIL: %s met every issue target on seeds 1-10 and no longer does\n", c.name.c_str());
+      ratchet_ok = false;
+    }
+    if (ratchet && met && std::find(kMeetsTargets.begin(), kMeetsTargets.end(), c.name) == kMeetsTargets.end()) {
+      std::printf("  note: %s now meets every issue target: add it to kMeetsTargets\n", c.name.c_str());
+    }
+    Group& g = c.group == "preset" ? preset : matrix;
+    g.p90.push_back(w.p90());
+    if (c.excites) g.coverage.push_back(w.coverage);
+    g.wrong.push_back(w.wrong);
+    g.rls_p90.push_back(w.rls_p90);
     if (!met) ++g.target_misses;
   }
   // Regression limits: the quick mode's measured group figures (seeds 1-3) with a
@@ -221,5 +260,9 @@ int main(int argc, char** argv) {
                 judged ? (pass ? "PASS" : "FAIL") : "not judged (limits hold seeds 1-3, 10 s, no --set)");
     ok = ok && (pass || !judged);
   }
-  return ok ? 0 : 1;
+  if (ratchet) {
+    std::printf("cases held to the issue's targets (seeds 1-10): %zu, %s\n", kMeetsTargets.size(),
+                ratchet_ok ? "PASS" : "FAIL");
+  }
+  return ok && ratchet_ok ? 0 : 1;
 }
