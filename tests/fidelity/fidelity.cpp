@@ -3,14 +3,14 @@
 //
 //   fidelity [--full] [--seeds N] [--duration S] [--markdown] [--set PATH=VALUE ...]
 //
-// Quick mode (CTest): seeds 1-3, 10 s per run. --full: seeds 1-10 (the README table).
-// --set applies to every case before its own settings (to score a variant of the
-// estimator over the whole matrix).
+// Quick mode (CTest fidelity): seeds 1-3, 10 s per run. --full (CTest fidelity_full):
+// seeds 1-10, the README table. --set applies to every case before its own settings (to
+// score a variant of the estimator over the whole matrix).
 // Prints one row per case (worst over seeds of the SMNN's p90 over all contact, its p90
 // in the worst band, coverage and wrong share; RLS and Hunt-Crossley p90 beside), then
-// the group summaries, and exits 1 when
-// a group breaks its regression limit (limits at the bottom of this file: the measured
-// figures with a margin, so that a broken estimator fails while seed noise does not).
+// the group summaries. The quick mode exits 1 when a group breaks its regression limit
+// (limits at the bottom of this file: the measured figures with a margin, so that a
+// broken estimator fails while seed noise does not).
 // The targets are printed beside each case as met/missed. In the full mode as
 // shipped (no --set) it also exits 1 when a case of kMeetsTargets misses them.
 #include <algorithm>
