@@ -20,8 +20,10 @@ Observer::Observer(const ObserverParams& params, double sample_time, std::string
   p_.Validate(path);
   CheckPositive("sample_time", sample_time, 1.0);
   blend_ = -std::expm1(-p_.cutoff * sample_time);
+  velocity_gain_ = p_.cutoff * p_.mass_nominal;
+  models_friction_ = p_.viscous != 0.0 || p_.coulomb != 0.0;
 }
 
-ObserverState Observer::Initial(double velocity) const { return {p_.cutoff * p_.mass_nominal * velocity}; }
+ObserverState Observer::Initial(double velocity) const { return {velocity_gain_ * velocity}; }
 
 }  // namespace haptics

@@ -5,18 +5,6 @@
 #include "haptics/check.h"
 
 namespace haptics {
-namespace {
-
-// True when every coefficient is finite: x·0 is ±0 for finite x and NaN for ±inf and
-// NaN, and the sum keeps a NaN. One vectorized pass instead of a compare and branch
-// per coefficient.
-template <class Derived>
-bool AllFinite(const Eigen::DenseBase<Derived>& m) {
-  return (m.derived().array() * 0.0).sum() == 0.0;
-}
-
-}  // namespace
-
 void RlsParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "forgetting"), forgetting, 0.9, 1.0);
   CheckPositive(JoinPath(path, "initial_variance"), initial_variance, 1e12);
@@ -37,26 +25,36 @@ void RlsStep(RlsFit& fit, const Eigen::Vector3d& phi, double y, const RlsParams&
   // symmetric (no 0.5 (P + Pᵀ) pass) and the step costs 6 entries instead of 9. Two
   // reciprocals replace 12 divisions. Against the textbook form (K = Pφ/(λ + φᵀPφ),
   // P ← (P − KφᵀP)/λ, then symmetrized) this moves θ and P by rounding only
-  // (RlsTest.StepMatchesTheTextbookForm).
+  // (RlsTest.StepMatchesTheTextbookForm). Written out in scalars, each sum in the order
+  // Eigen took it (so the bits are those of the Eigen form before: the dot products left
+  // to right; P φ's first two rows as one packet, left to right, its last row right to
+  // left), in fewer instructions.
   const Eigen::Matrix3d& P = fit.covariance;
-  const Eigen::Vector3d pphi = P * phi;
-  const double inv_denom = 1.0 / (p.forgetting + phi.dot(pphi));
+  const double f0 = phi(0), f1 = phi(1), f2 = phi(2);
+  const double pphi[3] = {(P(0, 0) * f0 + P(0, 1) * f1) + P(0, 2) * f2, (P(1, 0) * f0 + P(1, 1) * f1) + P(1, 2) * f2,
+                          P(2, 0) * f0 + (P(2, 1) * f1 + P(2, 2) * f2)};
+  const double inv_denom = 1.0 / (p.forgetting + ((f0 * pphi[0] + f1 * pphi[1]) + f2 * pphi[2]));
   const double inv_forgetting = 1.0 / p.forgetting;
-  const Eigen::Vector3d gain = pphi * inv_denom;
-  const double error = y - phi.dot(fit.theta);
-  Eigen::Matrix3d covariance;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i; j < 3; ++j) {
-      covariance(i, j) = covariance(j, i) = (P(i, j) - gain(i) * pphi(j)) * inv_forgetting;
-    }
-  }
+  const double gain[3] = {pphi[0] * inv_denom, pphi[1] * inv_denom, pphi[2] * inv_denom};
+  const double error = y - ((f0 * fit.theta(0) + f1 * fit.theta(1)) + f2 * fit.theta(2));
+  double c00 = (P(0, 0) - gain[0] * pphi[0]) * inv_forgetting, c01 = (P(0, 1) - gain[0] * pphi[1]) * inv_forgetting,
+         c02 = (P(0, 2) - gain[0] * pphi[2]) * inv_forgetting, c11 = (P(1, 1) - gain[1] * pphi[1]) * inv_forgetting,
+         c12 = (P(1, 2) - gain[1] * pphi[2]) * inv_forgetting, c22 = (P(2, 2) - gain[2] * pphi[2]) * inv_forgetting;
   const double cap = 3.0 * p.initial_variance;
-  const double trace = covariance.trace();
-  if (trace > cap) covariance *= cap / trace;
-  const Eigen::Vector3d theta = fit.theta + gain * error;
-  if (!AllFinite(theta) || !AllFinite(covariance) || !std::isfinite(error)) return;  // keep the last good fit
-  fit.theta = theta;
-  fit.covariance = covariance;
+  const double trace = c00 + (c11 + c22);  // Eigen's order, as for P φ's last row
+  if (trace > cap) {
+    const double shrink = cap / trace;
+    c00 *= shrink, c01 *= shrink, c02 *= shrink, c11 *= shrink, c12 *= shrink, c22 *= shrink;
+  }
+  const double t0 = fit.theta(0) + gain[0] * error, t1 = fit.theta(1) + gain[1] * error,
+               t2 = fit.theta(2) + gain[2] * error;
+  // Finite when every value is: x·0 is ±0 for finite x, NaN for ±inf and NaN. Keep the
+  // last good fit otherwise.
+  const double zero = (t0 * 0.0 + t1 * 0.0 + t2 * 0.0) + (c00 * 0.0 + c01 * 0.0 + c02 * 0.0) +
+                      (c11 * 0.0 + c12 * 0.0 + c22 * 0.0) + error * 0.0;
+  if (zero != 0.0) return;
+  fit.theta = {t0, t1, t2};
+  fit.covariance << c00, c01, c02, c01, c11, c12, c02, c12, c22;
   fit.residual_var += (error * error - fit.residual_var) / p.residual_samples;
   ++fit.updates;
 }

@@ -52,13 +52,12 @@ class Observer {
   //! State with zero estimate for a motor moving at `velocity`.
   ObserverState Initial(double velocity) const;
   //! Current estimate F̂[k] = z[k] − g Mn ẋ[k] [N]. Real-time safe.
-  double Estimate(const ObserverState& s, double velocity) const {
-    return s.z - p_.cutoff * p_.mass_nominal * velocity;
-  }
+  double Estimate(const ObserverState& s, double velocity) const { return s.z - velocity_gain_ * velocity; }
   //! z[k] → z[k+1] with the current reference applied over this sample. Real-time safe.
   void Update(ObserverState& s, double current, double velocity) const {
-    const double friction = FrictionForce(p_.viscous, p_.coulomb, p_.coulomb_velocity, velocity);
-    const double u = p_.kt_nominal * current + p_.cutoff * p_.mass_nominal * velocity - friction;
+    double u = p_.kt_nominal * current + velocity_gain_ * velocity;
+    // A DOB models no friction: its term is zero, and skipping it saves a division.
+    if (models_friction_) u -= FrictionForce(p_.viscous, p_.coulomb, p_.coulomb_velocity, velocity);
     s.z += blend_ * (u - s.z);
   }
 
@@ -66,7 +65,9 @@ class Observer {
 
  private:
   ObserverParams p_;
-  double blend_ = 0.0;  //!< 1 − e^{−g T}
+  double blend_ = 0.0;          //!< 1 − e^{−g T}
+  double velocity_gain_ = 0.0;  //!< g Mn [N·s/m], the product as (27)-(28) write it
+  bool models_friction_ = false;  //!< D or Fc nonzero (an RFOB)
 };
 
 }  // namespace haptics
