@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -14,6 +15,7 @@
 #include "haptics/config.h"
 #include "haptics/memorize.h"
 #include "haptics/score.h"
+#include "haptics/smnn.h"
 
 namespace haptics {
 namespace {
@@ -244,6 +246,33 @@ TEST(Experiment, ReIdentifiesWhereverTheChangeFallsInTheCycle) {
     worst = std::max(worst, reid);
   }
   EXPECT_LE(worst, 1.5);
+}
+
+// With input.match_observer (the default) the SMNN's position input is the slave position
+// through the RFOB's own recursion, x_f[k+1] = x_f[k] + (1 − e^{−g_ob T})(x[k] − x_f[k]),
+// the lag its target F̂s carries; without it, the raw position. Checked against an
+// independent recursion and against the network evaluated on each, bit for bit.
+TEST(Experiment, SmnnPositionInputCarriesTheObserversLag) {
+  for (const bool matched : {true, false}) {
+    ExperimentConfig c = Defaults();
+    ASSERT_TRUE(c.estimator.smnn.input.match_observer);
+    c.estimator.smnn.input.match_observer = matched;
+    Experiment e(c);
+    const Smnn network(c.estimator.smnn);
+    const double blend = -std::expm1(-c.observer.gob * c.sample_time);
+    double xf = 0.0, max_lag = 0.0;
+    for (int i = 0; i < 20000; ++i) {
+      const ExperimentState before = e.state();
+      ASSERT_EQ(before.smnn_x, xf) << "step " << i;
+      const double x_in = matched ? xf : before.slave.x;
+      const double f_nn = network.Evaluate(before.smnn, x_in, before.slave.v).force;
+      const TelemetryRecord& r = e.Step();
+      ASSERT_EQ(r.f_nn, f_nn) << "step " << i << (matched ? " (matched)" : " (raw)");
+      max_lag = std::max(max_lag, std::abs(before.slave.x - xf));
+      xf += blend * (before.slave.x - xf);
+    }
+    EXPECT_GT(max_lag, 1e-6) << "the filter lags a press by micrometres";
+  }
 }
 
 TEST(Experiment, LiveProfileFollowsSetLiveForce) {

@@ -22,7 +22,10 @@ const PAPER_LAW = {
     smnn: {
       neurons: 12, alpha: 2.8, sigma: 0.015, init_weight: 1, law_dt: 0.0001, weight_bound: 0, metric: 'euclidean',
       hidden_rate: 1, hidden_slope: false, learn: 'always',
-      input: { position_offset: 0, position_scale: 1, velocity_scale: 1, bias: false, origin_force: 0, scale_force: 0 },
+      input: {
+        position_offset: 0, position_scale: 1, velocity_scale: 1, bias: false, origin_force: 0, scale_force: 0,
+        match_observer: false,
+      },
     },
   },
 };

@@ -123,7 +123,14 @@ const TelemetryRecord& Experiment::Step() {
   // 5. Estimators on the slave's sample: SMNN (3)-(10), (30), and the RLS Kelvin-Voigt
   //    and Hunt-Crossley baselines.
   const bool in_contact = fhat_s > config_.estimator.contact_force;
-  const SmnnEval nn = smnn_.Evaluate(st.smnn, slave.x, slave.v);
+  //    The SMNN's target F̂s is the reaction force through the RFOB's low-pass (28), so
+  //    with input.match_observer its position input goes through the same recursion: both
+  //    carry the same lag (the filtered-regressor form of equation-error identification).
+  //    Without it a fast press reads as force lagging position, which a map of x alone
+  //    cannot absorb: on a 1 kN/m spring pressed at 20 mm/s, 0.8 ms of lag is 0.017 mm,
+  //    a fifth of the first 0.08 mm of contact. The velocity input stays as measured.
+  const bool matched = config_.estimator.smnn.input.match_observer;
+  const SmnnEval nn = smnn_.Evaluate(st.smnn, matched ? st.smnn_x : slave.x, slave.v);
   double s = nn.force - fhat_s;
   if (config_.estimator.smnn_learn == LearnWhen::kAlways || in_contact) s = smnn_.Learn(st.smnn, nn, fhat_s);
   const StiffnessEstimate k_nn = smnn_.Identify(st.smnn, nn, in_contact);
@@ -152,6 +159,7 @@ const TelemetryRecord& Experiment::Step() {
   st.dob_s = dob_s;
   st.rfob_m = rfob_m;
   st.rfob_s = rfob_s;
+  st.smnn_x += rfob_.blend() * (slave.x - st.smnn_x);
   ++st.step;
 
   // 8. Telemetry of this sample.

@@ -116,6 +116,7 @@ void Fields(Io& io, Is<InputScaling> auto& in) {
   io.Number("peak_scale_factor", in.peak_scale_factor);
   io.Number("onset_tolerance", in.onset_tolerance);
   io.Number("range_max", in.range_max);
+  io.Bool("match_observer", in.match_observer);
 }
 
 template <class Io>

@@ -67,6 +67,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.input.bias = true;
   p.input.velocity_scale = 0.05;
   p.input.velocity_rate = 300.0;
+  p.input.match_observer = true;
   p.input.origin_force = 0.05;
   p.input.scale_force = 1.0;
   p.input.scale_factor = 8.0;

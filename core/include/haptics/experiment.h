@@ -65,6 +65,7 @@ struct ExperimentState {
   SmnnState smnn;
   RlsState rls;
   HuntCrossleyState hc;
+  double smnn_x = 0.0;  //!< the slave position through the RFOB's filter [m] (input.match_observer)
   TelemetryRecord last;
   //! A plant or observer state went non-finite, or a motor left its travel of
   //! ±kTravelLimit (an unstable configuration): the step that caused it was discarded

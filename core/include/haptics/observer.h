@@ -62,6 +62,8 @@ class Observer {
   }
 
   const ObserverParams& params() const { return p_; }
+  //! 1 − e^{−g T}: the filter's step, for a signal that must carry the same lag.
+  double blend() const { return blend_; }
 
  private:
   ObserverParams p_;

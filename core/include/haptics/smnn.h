@@ -150,6 +150,9 @@ struct InputScaling {
   double peak_scale_factor = 0.0;  //!< > 0: a first press that turns back below scale_force latches this × its depth [-]
   double onset_tolerance = 0.0;  //!< > 0: restart when a contact begins this many scales from the origin [-]
   double range_max = 0.0;        //!< > 0: a penetration beyond this many units re-latches the unit and restarts [-]
+  //! The experiment feeds x through the reaction force observer's own low-pass (28), the
+  //! lag its target F̂s carries (see Experiment::Step). Only the experiment reads it.
+  bool match_observer = false;
 };
 
 enum class SmnnForgetting {
