@@ -159,7 +159,7 @@ const TelemetryRecord& Experiment::Step() {
   st.dob_s = dob_s;
   st.rfob_m = rfob_m;
   st.rfob_s = rfob_s;
-  st.smnn_x += rfob_.blend() * (slave.x - st.smnn_x);
+  st.smnn_x = rfob_.Lag(st.smnn_x, slave.x);
   ++st.step;
 
   // 8. Telemetry of this sample.

@@ -115,7 +115,6 @@ struct Worst {
   double band_p90 = 0;  // p90 in the worst band (0 without bands)
   double coverage = 1, wrong = 0, rls_p90 = 0, hc_p90 = 0;
   double p90() const { return std::max(run_p90, band_p90); }
-  bool any_identified = true;
 };
 
 double Nz(double v) { return std::isfinite(v) ? v : 1e9; }  // no identified sample: worst

@@ -58,12 +58,13 @@ class Observer {
     double u = p_.kt_nominal * current + velocity_gain_ * velocity;
     // A DOB models no friction: its term is zero, and skipping it saves a division.
     if (models_friction_) u -= FrictionForce(p_.viscous, p_.coulomb, p_.coulomb_velocity, velocity);
-    s.z += blend_ * (u - s.z);
+    s.z = Lag(s.z, u);
   }
+  //! One sample of the filter g/(s+g) itself, y[k+1] = y[k] + (1 − e^{−g T})(u[k] − y[k]):
+  //! for a signal that must carry the same lag as the estimate. Real-time safe.
+  double Lag(double y, double u) const { return y + blend_ * (u - y); }
 
   const ObserverParams& params() const { return p_; }
-  //! 1 − e^{−g T}: the filter's step, for a signal that must carry the same lag.
-  double blend() const { return blend_; }
 
  private:
   ObserverParams p_;
