@@ -135,6 +135,29 @@ TEST(Experiment, AHeldForceIsNotIdentifiedAndTheStiffnessHolds) {
   }
 }
 
+// A press far deeper than the one that latched the unit (a softening material: 20 kN/m
+// at contact falling to 5 kN/m at 0.8 mm, so the 13 N press goes 28 times deeper than the
+// 1 N one) leaves the neurons' range; the network restarts with a fitted unit at the
+// next press. When it restarted at once, at the deepest point, 4 of these 10 seeds
+// diverged (|f_nn| past 100 N, nothing identified, or 94-100 % of the claims wrong).
+// Measured: p90 8.8-14.1 %, coverage 79.9-87 %, wrong at most 0.51 %.
+TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
+  const nlohmann::json softening = {{"type", "piecewise"},
+                                    {"points", {{0.0, 20000.0}, {0.0008, 5000.0}}},
+                                    {"damping", 10.0},
+                                    {"surface", 0.001}};
+  for (int seed = 1; seed <= 10; ++seed) {
+    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", softening}}));
+    std::vector<TelemetryRecord> records;
+    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
+    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
+    EXPECT_GE(e.state().smnn.restarts, 1) << "seed " << seed;  // the unit did re-latch
+    EXPECT_LE(s.k.smnn.k_err_p90, 0.15) << "seed " << seed;
+    EXPECT_GE(s.k.smnn.coverage, 0.70) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.01) << "seed " << seed;
+  }
+}
+
 TEST(Experiment, SetEnvironmentChangesTheTruth) {
   Experiment e(Defaults());
   // Press into the gel until there is contact.

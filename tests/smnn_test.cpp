@@ -509,27 +509,63 @@ TEST(SmnnIdentifying, IdentifiedOnlyWhereTheMapFitsAndTheStiffnessIsPositive) {
   EXPECT_EQ(net.Identify(s, negative, true).k, e.stiffness);  // the last identified value
 }
 
-// A penetration beyond range_max units: the origin stays, the unit re-latches so that
-// the present penetration is range_max/2 units, and the network restarts.
-TEST(SmnnIdentifying, PenetrationBeyondTheRangeRelatchesTheUnit) {
+// A penetration beyond range_max units: nothing is learned until the next press begins
+// (the penetration back within its shallowest 1/range_max, rising again, or a new
+// contact onset); then the origin stays, the unit re-latches so that that press's
+// deepest penetration is range_max/2 units, and the network restarts.
+TEST(SmnnIdentifying, PenetrationBeyondTheRangeRelatchesTheUnitAtTheNextPress) {
   const Smnn net(IdentifyingSmnnParams());
   const double range = net.params().input.range_max;
   ASSERT_GT(range, 0.0);
   SmnnState s = Latched(net, 1e-3, 2e-4);
   const double origin = s.origin, scale = s.scale;
-  for (int i = 0; i < 50; ++i) net.Learn(s, net.Evaluate(s, origin + 0.5 * scale, 0.0), 3.0);
+  const double v = 0.01;  // [m/s] pressing; −v releasing
+  for (int i = 0; i < 50; ++i) net.Learn(s, net.Evaluate(s, origin + 0.5 * scale, v), 3.0);
   ASSERT_GT(s.updates, 0);
   const SmnnState before = s;
-  net.Learn(s, net.Evaluate(s, origin + 0.99 * range * scale, 0.0), 5.0);  // inside: no restart
+  net.Learn(s, net.Evaluate(s, origin + 0.99 * range * scale, v), 5.0);  // inside: learned
+  EXPECT_EQ(s.updates, before.updates + 1);
+  const SmnnState inside = s;
+  const double deep = origin + 1.5 * range * scale, deeper = origin + 1.6 * range * scale;
+  net.Learn(s, net.Evaluate(s, deep, v), 8.0);
+  net.Learn(s, net.Evaluate(s, deeper, v), 9.0);
+  net.Learn(s, net.Evaluate(s, deep, -v), 8.0);
+  // The release, even back within range: not learned, no restart yet.
+  const double shallow = origin + (deeper - origin) / range;
+  net.Learn(s, net.Evaluate(s, origin + 0.5 * range * scale, -v), 4.0);
+  net.Learn(s, net.Evaluate(s, shallow, -v), 2.0);
   EXPECT_EQ(s.restarts, before.restarts);
-  const double deep = origin + 1.5 * range * scale;
-  net.Learn(s, net.Evaluate(s, deep, 0.0), 8.0);
+  EXPECT_EQ(s.updates, inside.updates);
+  EXPECT_EQ(s.w2, inside.w2);
+  EXPECT_DOUBLE_EQ(s.range_exceeded, deeper - origin);
+  // Rising again in the shallowest part: the next press, learned from its start.
+  net.Learn(s, net.Evaluate(s, shallow, v), 2.0);
   EXPECT_EQ(s.restarts, before.restarts + 1);
   EXPECT_EQ(s.origin, origin);
   EXPECT_TRUE(s.origin_latched && s.scale_latched);
+  EXPECT_EQ(s.range_exceeded, 0.0);
+  EXPECT_DOUBLE_EQ(s.scale, 2.0 * (deeper - origin) / range);
+  EXPECT_EQ(s.updates, inside.updates + 1);
+  EXPECT_DOUBLE_EQ(net.Evaluate(s, deeper, 0.0).input(0), range / 2.0);
+}
+
+// The same when the press ends in a release out of contact: the restart comes with the
+// next contact's onset, at the latched origin.
+TEST(SmnnIdentifying, PenetrationBeyondTheRangeRestartsAtTheNextOnset) {
+  const Smnn net(IdentifyingSmnnParams());
+  const double range = net.params().input.range_max;
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  const double origin = s.origin, scale = s.scale;
+  for (int i = 0; i < 50; ++i) net.Learn(s, net.Evaluate(s, origin + 0.5 * scale, 0.01), 3.0);
+  const double deep = origin + 1.5 * range * scale;
+  net.Learn(s, net.Evaluate(s, deep, 0.01), 8.0);
+  net.Learn(s, net.Evaluate(s, deep, -0.01), 7.0);
+  net.Learn(s, net.Evaluate(s, origin - 1e-5, -0.01), 0.0);  // released
+  EXPECT_EQ(s.restarts, 0);
+  net.Learn(s, net.Evaluate(s, origin + 1e-6, -0.001), 2.0 * net.params().input.origin_force);  // onset
+  EXPECT_EQ(s.restarts, 1);
+  EXPECT_EQ(s.origin, origin);
   EXPECT_DOUBLE_EQ(s.scale, 2.0 * (deep - origin) / range);
-  EXPECT_EQ(s.w2, net.Initial(7).w2);
-  EXPECT_DOUBLE_EQ(net.Evaluate(s, deep, 0.0).input(0), range / 2.0);
 }
 
 // A force above scale_force at or before the latched origin: the origin latched too

@@ -251,6 +251,16 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
         std::abs(e.x - s.origin) > in.onset_tolerance * s.scale) {
       Restart(s);
     }
+    if (s.range_exceeded > 0.0 && s.origin_latched && (onset || (e.x - s.origin <= s.range_exceeded / in.range_max && e.input(1) > 0.0))) {
+      // The last press left the neurons' range: start this one afresh with a unit that
+      // puts that press's deepest penetration range_max/2 units in.
+      const double origin = s.origin, extent = s.range_exceeded;
+      Restart(s);
+      s.origin = origin;
+      s.origin_latched = true;
+      s.scale = 2.0 * extent / in.range_max;
+      s.scale_latched = true;
+    }
     if (!s.origin_latched) {
       if (!onset) return true;
       s.origin = e.x;
@@ -260,15 +270,14 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
   }
   if (in.scale_force > 0.0) {
     const double extent = e.x - Origin(s);
-    if (s.scale_latched && in.range_max > 0.0 && extent > in.range_max * s.scale && std::isfinite(extent)) {
-      // Out of the neurons' range: a unit that puts the present penetration mid-range.
-      const double origin = s.origin;
-      const bool origin_latched = s.origin_latched;
-      Restart(s);
-      s.origin = origin;
-      s.origin_latched = origin_latched;
-      s.scale = 2.0 * extent / in.range_max;
-      s.scale_latched = true;
+    if (s.scale_latched && in.range_max > 0.0 && std::isfinite(extent) &&
+        (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
+      // Out of the neurons' range: no learning until the next contact, which restarts
+      // with a unit fitted to this press (above). Restarting here, at the deepest point,
+      // left a fresh network to extrapolate the whole release from the few samples near
+      // the top; on a softening material its weights grew a thousandfold, P wound up to
+      // its bound and the map never tracked again (4 of 10 seeds).
+      s.range_exceeded = std::max(s.range_exceeded, extent);
       return true;
     }
     if (s.scale_latched && target > in.scale_force && extent <= 0.0) {

@@ -126,6 +126,7 @@ const std::vector<std::string> kMeetsTargets = {
     "gel",
     "sponge",
     "kv k=10000 b=0",
+    "kv k=10000 b=100",
     "kv k=200000 b=0",
     "kv k=200000 b=100",
     "hc n=1 k=6e3",

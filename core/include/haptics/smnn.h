@@ -110,8 +110,12 @@
 // `input.range_max` units (a press much deeper than the one that latched the unit, or
 // a damped approach that reached scale_force early) leaves the range the hidden
 // neurons cover (with W1 in [−1, 1] they saturate a few units out, and ∂NNF/∂x → 0):
-// the unit re-latches so that the present penetration is range_max/2 units, and the
-// network restarts. A force above scale_force at or before the origin means the origin
+// learning stops until the next press begins (a new contact onset, or, still in
+// contact, the penetration rising again within 1/range_max of that press's deepest),
+// where the network restarts with the unit re-latched so that the deepest penetration
+// is range_max/2 units. Restarting at once, at the deepest point, left a fresh network
+// to extrapolate the whole release from a few samples near the top, and on a softening
+// material it diverged on 4 of 10 seeds. A force above scale_force at or before the origin means the origin
 // latched too deep (the force observer lags a fast impact: after a change of material
 // the slave bounces off steel at 0.2 m/s and the origin landed 31 µm in, a third of
 // steel's whole range; every later press then sat below it): the network restarts and
@@ -234,6 +238,7 @@ struct SmnnState {
   double motion = 0.0;        //!< recent mean |ẋ|/scale [1/s]
   double residual = 0.0;      //!< S of the last Learn (a priori) [N]
   bool identified = false;    //!< some stiffness identified since the last (re)start
+  double range_exceeded = 0.0;  //!< > 0: deepest extent of a press beyond range_max units, restart at the next onset [m]
 };
 
 //! The published stiffness: (30) when identified, else the last identified value.
