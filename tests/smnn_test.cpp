@@ -485,7 +485,8 @@ TEST(SmnnIdentifying, AStillContactIsNotIdentifiedAndHoldsItsValue) {
 }
 
 // The map must fit the present force: |S| above fit_ratio × the peak force withholds k,
-// at the bound it does not; and a negative stiffness is never identified.
+// at the bound it does not; so does a force below onset_ratio × the peak; and a negative
+// stiffness is never identified.
 TEST(SmnnIdentifying, IdentifiedOnlyWhereTheMapFitsAndTheStiffnessIsPositive) {
   const Smnn net(IdentifyingSmnnParams());
   SmnnState s = Latched(net, 1e-3, 2e-4);
@@ -503,6 +504,14 @@ TEST(SmnnIdentifying, IdentifiedOnlyWhereTheMapFitsAndTheStiffnessIsPositive) {
   s.residual = 1.01 * bound;
   EXPECT_FALSE(net.Identify(s, e, true).ok);
   s.residual = 0.0;
+  // Nor in the first onset_ratio of the force range.
+  const double onset = net.params().confidence.onset_ratio * s.target_peak;
+  ASSERT_GT(onset, 0.0);
+  s.target = onset;
+  EXPECT_TRUE(net.Identify(s, e, true).ok);
+  s.target = 0.99 * onset;
+  EXPECT_FALSE(net.Identify(s, e, true).ok);
+  s.target = 2.0 * onset;
   SmnnEval negative = e;
   negative.stiffness = -e.stiffness;
   EXPECT_FALSE(net.Identify(s, negative, true).ok);

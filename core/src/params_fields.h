@@ -125,6 +125,7 @@ void Fields(Io& io, Is<SmnnConfidence> auto& c) {
   io.Number("residual_samples", c.residual_samples);
   io.Number("activity_samples", c.activity_samples);
   io.Number("fit_ratio", c.fit_ratio);
+  io.Number("onset_ratio", c.onset_ratio);
   io.Number("motion_min", c.motion_min);
   io.Number("motion_samples", c.motion_samples);
 }

@@ -41,6 +41,7 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "confidence.residual_samples"), confidence.residual_samples, 1.0, 1e9);
   CheckRange(JoinPath(path, "confidence.activity_samples"), confidence.activity_samples, 1.0, 1e9);
   CheckRange(JoinPath(path, "confidence.fit_ratio"), confidence.fit_ratio, 0.0, 1.0);
+  CheckRange(JoinPath(path, "confidence.onset_ratio"), confidence.onset_ratio, 0.0, 1.0);
   CheckRange(JoinPath(path, "confidence.motion_min"), confidence.motion_min, 0.0, 1e3);
   CheckRange(JoinPath(path, "confidence.motion_samples"), confidence.motion_samples, 1.0, 1e9);
   CheckRange(JoinPath(path, "dead_zone"), dead_zone, 0.0, 1.0);
@@ -60,6 +61,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.confidence.sd_ratio = 0.1;
   p.confidence.activity_samples = 2000;
   p.confidence.fit_ratio = 0.006;
+  p.confidence.onset_ratio = 0.01;
   p.confidence.motion_min = 0.01;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
@@ -150,6 +152,7 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
 double Smnn::Learn(SmnnState& s, const SmnnEval& e, double target) const {
   const double S = e.force - target;  // (3)
   s.residual = S;
+  s.target = target;
   if (Latch(s, e, target)) return S;
   s.target_peak = std::max(s.target_peak, std::abs(target));
   // Dead zone: inside it the map already fits within the data's accuracy; learning on
@@ -316,6 +319,7 @@ StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contac
   const bool confident = p_.metric == SmnnMetric::kEuclidean || out.sd <= p_.confidence.sd_ratio * std::abs(e.stiffness);
   const bool fits = p_.confidence.fit_ratio <= 0.0 || std::abs(s.residual) <= p_.confidence.fit_ratio * s.target_peak;
   const bool passive = p_.metric == SmnnMetric::kEuclidean || e.stiffness > 0.0;
+  const bool past_onset = s.target >= p_.confidence.onset_ratio * s.target_peak;
   // Information about ∂f/∂x comes only from a contact that moves: a held force fits the
   // map at one point whatever its slope there, and σ_S² and the activity decay while it
   // is held, so without this a step's plateau would be claimed at whatever k the impact left.
@@ -323,7 +327,7 @@ StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contac
   if (std::isfinite(rate)) s.motion += (rate - s.motion) / p_.confidence.motion_samples;
   const bool moving = p_.metric == SmnnMetric::kEuclidean || p_.confidence.motion_min <= 0.0 ||
                       s.motion >= p_.confidence.motion_min;
-  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident && fits && passive && moving;
+  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident && fits && passive && past_onset && moving;
   if (out.ok) {
     s.k_held = e.stiffness;
     s.identified = true;

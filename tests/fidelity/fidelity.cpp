@@ -125,6 +125,7 @@ double Nz(double v) { return std::isfinite(v) ? v : 1e9; }  // no identified sam
 const std::vector<std::string> kMeetsTargets = {
     "gel",
     "sponge",
+    "kv k=1000 b=0",
     "kv k=10000 b=0",
     "kv k=10000 b=100",
     "kv k=200000 b=0",
@@ -132,6 +133,7 @@ const std::vector<std::string> kMeetsTargets = {
     "hc n=1 k=6e3",
     "hc n=1.4 k=9e4",
     "hc n=1.5 k=2.5e5",
+    "hc n=2 k=3e6",
     "gel surface 0 mm",
     "gel surface 3 mm",
     "gel surface 5 mm",
@@ -143,6 +145,7 @@ const std::vector<std::string> kMeetsTargets = {
     "gel mass 0.09",
     "gel mass 0.15",
     "sponge amplitude 2.00",
+    "sponge amplitude 10.0",
     "sponge step",
     "sponge mass 0.09",
     "sponge mass 0.15",

@@ -97,6 +97,12 @@
 // the published stiffness holds its last identified value (never wanders). The fit test
 // matters where the statistics cannot see a bad map: a relative sd is easily small on
 // an absurdly large |k|, and the averaged σ_S² lags a map that has just gone wrong here.
+// Nor is the first `confidence.onset_ratio` of the force range (F̂s below that share of the
+// peak force seen): the onset of contact is where every contact map is least smooth (the
+// force's slope jumps from 0 to k, or, for Hunt-Crossley n > 1, k ∝ p^(n−1) has unbounded
+// curvature), and a smooth network's slope right there is off by more than its variance
+// says (a 1 kN/m spring: 25-33 % low over the first 0.25 mm; Hunt-Crossley n = 1.5: 57 %
+// of the claims in the first 0.05 mm wrong).
 // A negative stiffness is never identified: every material this tool models is passive
 // and monotone in penetration.
 //
@@ -169,6 +175,7 @@ struct SmnnConfidence {
   double residual_samples = 1000;  //!< averaging length of σ_S² [samples]
   double activity_samples = 5000;  //!< averaging length of the learning activity Δk [samples]
   double fit_ratio = 0.0;          //!< > 0: identified only while |S| ≤ fit_ratio × peak |target| [-]
+  double onset_ratio = 0.0;        //!< > 0: identified only while the target ≥ onset_ratio × peak |target| [-]
   double motion_min = 0.0;         //!< > 0: identified only while the recent mean |ẋ|/scale ≥ this [1/s]
   double motion_samples = 500;     //!< averaging length of |ẋ|/scale [samples]
 };
@@ -237,6 +244,7 @@ struct SmnnState {
   double activity = 0.0;      //!< recent mean Δk the learning makes at the present point [N/m per sample]
   double motion = 0.0;        //!< recent mean |ẋ|/scale [1/s]
   double residual = 0.0;      //!< S of the last Learn (a priori) [N]
+  double target = 0.0;        //!< F̂s of the last Learn [N]
   bool identified = false;    //!< some stiffness identified since the last (re)start
   double range_exceeded = 0.0;  //!< > 0: deepest extent of a press beyond range_max units, restart at the next onset [m]
 };
