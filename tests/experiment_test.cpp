@@ -140,7 +140,7 @@ TEST(Experiment, AHeldForceIsNotIdentifiedAndTheStiffnessHolds) {
 // 1 N one) leaves the neurons' range; the network restarts with a fitted unit at the
 // next press. When it restarted at once, at the deepest point, 4 of these 10 seeds
 // diverged (|f_nn| past 100 N, nothing identified, or 94-100 % of the claims wrong).
-// Measured: p90 8.8-14.1 %, coverage 79.9-87 %, wrong at most 0.51 %.
+// Measured: p90 9.1-14.2 %, coverage 78.3-80.9 %, wrong at most 0.52 %.
 TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
   const nlohmann::json softening = {{"type", "piecewise"},
                                     {"points", {{0.0, 20000.0}, {0.0008, 5000.0}}},

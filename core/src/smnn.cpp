@@ -254,9 +254,11 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
         std::abs(e.x - s.origin) > in.onset_tolerance * s.scale) {
       Restart(s);
     }
-    if (s.range_exceeded > 0.0 && s.origin_latched && (onset || (e.x - s.origin <= s.range_exceeded / in.range_max && e.input(1) > 0.0))) {
-      // The last press left the neurons' range: start this one afresh with a unit that
-      // puts that press's deepest penetration range_max/2 units in.
+    const bool next_press =
+        onset || (e.x - s.origin <= s.range_exceeded / in.range_max && e.input(1) > 0.0);
+    if (s.range_exceeded > 0.0 && s.origin_latched && next_press) {
+      // The last press left the neurons' range (below): start this one afresh with a
+      // unit that puts that press's deepest penetration range_max/2 units in.
       const double origin = s.origin, extent = s.range_exceeded;
       Restart(s);
       s.origin = origin;
@@ -275,8 +277,8 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
     const double extent = e.x - Origin(s);
     if (s.scale_latched && in.range_max > 0.0 && std::isfinite(extent) &&
         (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
-      // Out of the neurons' range: no learning until the next contact, which restarts
-      // with a unit fitted to this press (above). Restarting here, at the deepest point,
+      // Out of the neurons' range: no learning until the next press, which restarts
+      // with a unit fitted to this one (above). Restarting here, at the deepest point,
       // left a fresh network to extrapolate the whole release from the few samples near
       // the top; on a softening material its weights grew a thousandfold, P wound up to
       // its bound and the map never tracked again (4 of 10 seeds).

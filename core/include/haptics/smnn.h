@@ -121,11 +121,11 @@
 // where the network restarts with the unit re-latched so that the deepest penetration
 // is range_max/2 units. Restarting at once, at the deepest point, left a fresh network
 // to extrapolate the whole release from a few samples near the top, and on a softening
-// material it diverged on 4 of 10 seeds. A force above scale_force at or before the origin means the origin
-// latched too deep (the force observer lags a fast impact: after a change of material
-// the slave bounces off steel at 0.2 m/s and the origin landed 31 µm in, a third of
-// steel's whole range; every later press then sat below it): the network restarts and
-// the origin latches again on the next contact.
+// material it diverged on 4 of 10 seeds. A force above scale_force at or before the
+// origin means the origin latched too deep (the force observer lags a fast impact:
+// after a change of material the slave bounces off steel at 0.2 m/s and the origin
+// landed 31 µm in, a third of steel's whole range; every later press then sat below
+// it): the network restarts and the origin latches again on the next contact.
 //
 // Guards. XᵀX, T_HᵀT_H and T_HᵀPT_H are floored at 1e-12 (the paper divides by them;
 // with no bias input X = 0 is reachable). `weight_bound` > 0 projects each hidden row
@@ -246,7 +246,7 @@ struct SmnnState {
   double residual = 0.0;      //!< S of the last Learn (a priori) [N]
   double target = 0.0;        //!< F̂s of the last Learn [N]
   bool identified = false;    //!< some stiffness identified since the last (re)start
-  double range_exceeded = 0.0;  //!< > 0: deepest extent of a press beyond range_max units, restart at the next onset [m]
+  double range_exceeded = 0.0;  //!< > 0: deepest extent of a press beyond range_max units; restart at the next press [m]
 };
 
 //! The published stiffness: (30) when identified, else the last identified value.
