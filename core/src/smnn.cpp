@@ -254,11 +254,11 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
         std::abs(e.x - s.origin) > in.onset_tolerance * s.scale) {
       Restart(s);
     }
-    const bool next_press =
-        onset || (e.x - s.origin <= s.range_exceeded / in.range_max && e.input(1) > 0.0);
-    if (s.range_exceeded > 0.0 && s.origin_latched && next_press) {
-      // The last press left the neurons' range (below): start this one afresh with a
-      // unit that puts that press's deepest penetration range_max/2 units in.
+    if (s.range_exceeded > 0.0 && s.origin_latched &&
+        (onset || (e.x - s.origin <= s.range_exceeded / in.range_max && e.input(1) > 0.0))) {
+      // The last press left the neurons' range (below) and the next one begins (its
+      // onset, or the penetration rising again within 1/range_max of that press's
+      // deepest): start it afresh with a unit that puts that depth range_max/2 units in.
       const double origin = s.origin, extent = s.range_exceeded;
       Restart(s);
       s.origin = origin;
