@@ -270,6 +270,10 @@ TEST(Config, OutOfRangeRejected) {
   ExpectRejected(R"({"estimator": {"rls": {"forgetting": 2}}})", "estimator.rls.forgetting");
   ExpectRejected(R"({"estimator": {"smnn": {"alpha": 0}}})", "estimator.smnn.alpha");
   ExpectRejected(R"({"estimator": {"smnn": {"boundary_damping": -0.1}}})", "estimator.smnn.boundary_damping");
+  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"onset_ratio": 1.5}}}})",
+                 "estimator.smnn.confidence.onset_ratio");
+  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"onset_ratio": -0.01}}}})",
+                 "estimator.smnn.confidence.onset_ratio");
   ExpectRejected(R"({"environment": {"type": "kelvin_voigt", "k": -1}})", "environment.k");
   ExpectRejected(R"({"environment": {"surface": 5}})", "environment.surface");
 }
