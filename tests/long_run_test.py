@@ -11,13 +11,13 @@ Holds, from the estimator's own figures, for gel and sponge (the issue's targets
     1 point above the first minute's, and coverage at least 90 %;
 for gel, the dashboard's default experiment: the tenth minute's median |k/k_true - 1|
 within 5 %; for the sponge (nonlinear): the last minute's p90 at most half of RLS
-Kelvin-Voigt's. Steel misses the wrong-share and coverage parts: the law settles on the
-network's least-squares compromise across the 0.05 mm jump; the test prints MISSED for
-it and holds the level it settles at: the last minute's p90 at most 22 %, wrong share at
-most 9 %, coverage at least 85 %. Measured (README table): p90 first / last minute gel
-3.9 / 5.0 %, sponge 3.5 / 2.7 % (RLS 57.9 %), steel 18.1 / 16.4 %; wrong share gel and
-sponge 0 / 0 %, steel 2.9 / 5.6 %; coverage in the last minute gel 99 %, sponge 98 %,
-steel 88 %; gel's tenth-minute median 2.1 %.
+Kelvin-Voigt's. Steel misses the coverage part: the law settles on the network's
+least-squares compromise across the 0.05 mm jump; the test prints MISSED for it and
+holds the level it settles at: the last minute's p90 at most 22 %, wrong share at most
+9 %, coverage at least 85 %. Measured (README table): p90 first / last minute gel
+3.8 / 4.3 %, sponge 3.3 / 2.6 % (RLS 57.9 %), steel 17.6 / 13.6 %; wrong share gel and
+sponge 0 / 0 %, steel 2.82 / 2.86 %; coverage in the last minute gel 97 %, sponge 97 %,
+steel 86 %; gel's tenth-minute median 2.1 %.
 """
 import json
 import subprocess
