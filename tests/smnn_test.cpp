@@ -577,6 +577,29 @@ TEST(SmnnIdentifying, PenetrationBeyondTheRangeRestartsAtTheNextOnset) {
   EXPECT_DOUBLE_EQ(s.scale, 2.0 * (deep - origin) / range);
 }
 
+// Without origin latching (origin_force 0: x is measured from position_offset) the range
+// guard works the same: the next press, rising again in the shallowest part, restarts.
+TEST(SmnnIdentifying, PenetrationBeyondTheRangeRestartsWithoutOriginLatching) {
+  SmnnParams p = IdentifyingSmnnParams();
+  p.input.origin_force = 0.0;
+  const Smnn net(p);
+  const double range = p.input.range_max;
+  SmnnState s = net.Initial(7);
+  net.Learn(s, net.Evaluate(s, 2e-4, 0.01), 2.0 * p.input.scale_force);  // latches the unit
+  ASSERT_TRUE(s.scale_latched);
+  ASSERT_FALSE(s.origin_latched);
+  const double scale = s.scale, deep = 1.5 * range * scale;
+  net.Learn(s, net.Evaluate(s, deep, 0.01), 8.0);
+  net.Learn(s, net.Evaluate(s, deep, -0.01), 8.0);
+  EXPECT_EQ(s.restarts, 0);
+  const long long updates = s.updates;
+  net.Learn(s, net.Evaluate(s, 0.2 * deep, 0.01), 2.0);
+  EXPECT_EQ(s.restarts, 1);
+  EXPECT_FALSE(s.origin_latched);
+  EXPECT_DOUBLE_EQ(s.scale, 2.0 * deep / range);
+  EXPECT_EQ(s.updates, updates + 1);  // and learned from there on
+}
+
 // A force above scale_force at or before the latched origin: the origin latched too
 // deep, so the network restarts and the origin waits for the next contact onset; a
 // force below scale_force there (the approach of a new press) keeps the latches.

@@ -254,18 +254,6 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
         std::abs(e.x - s.origin) > in.onset_tolerance * s.scale) {
       Restart(s);
     }
-    if (s.range_exceeded > 0.0 && s.origin_latched &&
-        (onset || (e.x - s.origin <= s.range_exceeded / in.range_max && e.input(1) > 0.0))) {
-      // The last press left the neurons' range (below) and the next one begins (its
-      // onset, or the penetration rising again within 1/range_max of that press's
-      // deepest): start it afresh with a unit that puts that depth range_max/2 units in.
-      const double origin = s.origin, extent = s.range_exceeded;
-      Restart(s);
-      s.origin = origin;
-      s.origin_latched = true;
-      s.scale = 2.0 * extent / in.range_max;
-      s.scale_latched = true;
-    }
     if (!s.origin_latched) {
       if (!onset) return true;
       s.origin = e.x;
@@ -275,6 +263,19 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
   }
   if (in.scale_force > 0.0) {
     const double extent = e.x - Origin(s);
+    if (s.range_exceeded > 0.0 &&
+        (onset || (extent <= s.range_exceeded / in.range_max && e.input(1) > 0.0))) {
+      // The last press left the neurons' range (below) and the next one begins (its
+      // onset, or the penetration rising again within 1/range_max of that press's
+      // deepest): start it afresh with a unit that puts that depth range_max/2 units in.
+      const double origin = s.origin, deepest = s.range_exceeded;
+      const bool origin_latched = s.origin_latched;
+      Restart(s);
+      s.origin = origin;
+      s.origin_latched = origin_latched;
+      s.scale = 2.0 * deepest / in.range_max;
+      s.scale_latched = true;
+    }
     if (s.scale_latched && in.range_max > 0.0 && std::isfinite(extent) &&
         (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
       // Out of the neurons' range: no learning until the next press, which restarts
