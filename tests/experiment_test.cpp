@@ -22,6 +22,21 @@ namespace {
 
 ExperimentConfig Defaults() { return LoadExperimentConfig(nlohmann::json::object()); }
 
+// After a change of environment: the next contact (the first p > 0 after a sample out
+// of contact; 0 if none) and the first identified sample from it (records.size() if none).
+struct Reidentification {
+  std::size_t contact = 0, identified = 0;
+};
+Reidentification NextContactAndIdentified(const std::vector<TelemetryRecord>& records) {
+  Reidentification r;
+  for (std::size_t i = 1; i < records.size() && !r.contact; ++i) {
+    if (records[i].p > 0.0 && records[i - 1].p <= 0.0) r.contact = i;
+  }
+  r.identified = r.contact;
+  while (r.identified < records.size() && records[r.identified].k_ok == 0.0) ++r.identified;
+  return r;
+}
+
 std::vector<TelemetryValues> RunSteps(Experiment& e, int steps) {
   std::vector<TelemetryValues> out;
   out.reserve(steps);
@@ -214,16 +229,10 @@ TEST(Experiment, ReIdentifiesAfterEachEnvironmentChange) {
     e.SetEnvironment(seg.env);
     std::vector<TelemetryRecord> records;
     for (int i = 0; i < steps; ++i) records.push_back(e.Step());
-    // The next contact: the first p > 0 after a sample out of contact.
-    std::size_t contact = 0;
-    for (std::size_t i = 1; i < records.size() && !contact; ++i) {
-      if (records[i].p > 0.0 && records[i - 1].p <= 0.0) contact = i;
-    }
-    ASSERT_GT(contact, 0u) << seg.name;
-    std::size_t ok = contact;
-    while (ok < records.size() && records[ok].k_ok == 0.0) ++ok;
-    ASSERT_LT(ok, records.size()) << seg.name << ": never identified again";
-    const double t_contact = records[contact].t, t_ok = records[ok].t;
+    const Reidentification r = NextContactAndIdentified(records);
+    ASSERT_GT(r.contact, 0u) << seg.name;
+    ASSERT_LT(r.identified, records.size()) << seg.name << ": never identified again";
+    const double t_contact = records[r.contact].t, t_ok = records[r.identified].t;
     ScoreOptions o;
     o.settle_after = t_contact;
     const RunScore s = ScoreRun(records, {}, o);
@@ -256,17 +265,41 @@ TEST(Experiment, ReIdentifiesWhereverTheChangeFallsInTheCycle) {
     e.SetEnvironment(MakePreset("sponge", kDefaultSurface));
     std::vector<TelemetryRecord> records;
     for (int i = 0; i < 40000; ++i) records.push_back(e.Step());
-    std::size_t contact = 0;
-    for (std::size_t i = 1; i < records.size() && !contact; ++i) {
-      if (records[i].p > 0.0 && records[i - 1].p <= 0.0) contact = i;
-    }
-    ASSERT_GT(contact, 0u) << offset;
-    std::size_t ok = contact;
-    while (ok < records.size() && records[ok].k_ok == 0.0) ++ok;
-    ASSERT_LT(ok, records.size()) << "offset " << offset << ": never identified again";
-    const double reid = records[ok].t - records[contact].t;
+    const Reidentification r = NextContactAndIdentified(records);
+    ASSERT_GT(r.contact, 0u) << offset;
+    ASSERT_LT(r.identified, records.size()) << "offset " << offset << ": never identified again";
+    const double reid = records[r.identified].t - records[r.contact].t;
     std::printf("sponge after steel + %.1f s: k_ok back %.3f s after the next contact\n", 0.1 * offset, reid);
     worst = std::max(worst, reid);
+  }
+  EXPECT_LE(worst, 1.5);
+}
+
+// The same for the change from gel to steel, gel's segment lengthened by 0-1.3 s, steel
+// scored over the next 7 s. Measured: re-id 0.27-1.43 s, p90 19.7-27.7 %, coverage
+// 60.8-84.5 %, wrong 4.3-11.0 %; the bounds sit just outside those.
+TEST(Experiment, ReIdentifiesSteelWhereverTheChangeFallsInTheCycle) {
+  double worst = 0.0;
+  for (int offset = 0; offset < 14; ++offset) {
+    Experiment e(Defaults());
+    for (int i = 0; i < 60000 + 1000 * offset; ++i) e.Step();
+    e.SetEnvironment(MakePreset("steel", kDefaultSurface));
+    std::vector<TelemetryRecord> records;
+    for (int i = 0; i < 70000; ++i) records.push_back(e.Step());
+    const Reidentification r = NextContactAndIdentified(records);
+    ASSERT_GT(r.contact, 0u) << offset;
+    ASSERT_LT(r.identified, records.size()) << "offset " << offset << ": never identified again";
+    const double reid = records[r.identified].t - records[r.contact].t;
+    ScoreOptions o;
+    o.settle_after = records[r.contact].t;
+    const RunScore s = ScoreRun(records, {}, o);
+    std::printf("steel after gel + %.1f s: k_ok back %.3f s after the next contact; p90 %.1f%% coverage %.1f%% "
+                "wrong %.2f%%\n",
+                0.1 * offset, reid, 100 * s.k.smnn.k_err_p90, 100 * s.k.smnn.coverage, 100 * s.k.smnn.wrong_share);
+    worst = std::max(worst, reid);
+    EXPECT_LE(s.k.smnn.k_err_p90, 0.30) << offset;
+    EXPECT_GE(s.k.smnn.coverage, 0.58) << offset;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.12) << offset;
   }
   EXPECT_LE(worst, 1.5);
 }
