@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <numbers>
 #include <vector>
 
 #include "haptics/check.h"
@@ -170,6 +171,27 @@ TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
     EXPECT_LE(s.k.smnn.k_err_p90, 0.15) << "seed " << seed;
     EXPECT_GE(s.k.smnn.coverage, 0.70) << "seed " << seed;
     EXPECT_LE(s.k.smnn.wrong_share, 0.01) << "seed " << seed;
+  }
+}
+
+// A fast press (the gel at 20 rad/s): on the release the map lets its velocity term
+// carry more than all of the force, and its slope there is half the gel's; the
+// elastic-force condition of Smnn::Identify withholds those claims. Seeds 1-10: wrong
+// share at most 1.88 % and p90 at most 16.2 % measured (without the condition 5.89 % on
+// seed 2), bounded at 2.5 % and 20 %.
+TEST(Experiment, AFastReleaseIsNotClaimedWhereTheMapsElasticForcePulls) {
+  const nlohmann::json gel = {{"type", "preset"}, {"name", "gel"}, {"surface", 0.001}};
+  const nlohmann::json fast = {{"type", "sinusoid"}, {"amplitude", 6.5}, {"omega", 20.0},
+                               {"phase", -std::numbers::pi / 2.0}, {"offset", 6.5}};
+  for (int seed = 1; seed <= 10; ++seed) {
+    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", gel}, {"operator", {{"profile", fast}}}}));
+    std::vector<TelemetryRecord> records;
+    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
+    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
+    std::printf("seed %d: p90 %.1f %%, coverage %.1f %%, wrong %.2f %%\n", seed, 100.0 * s.k.smnn.k_err_p90,
+                100.0 * s.k.smnn.coverage, 100.0 * s.k.smnn.wrong_share);
+    EXPECT_LE(s.k.smnn.wrong_share, 0.025) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
   }
 }
 

@@ -485,8 +485,8 @@ TEST(SmnnIdentifying, AStillContactIsNotIdentifiedAndHoldsItsValue) {
 }
 
 // The map must fit the present force: |S| above fit_ratio × the peak force withholds k,
-// at the bound it does not; so does a force below onset_ratio × the peak; and a negative
-// stiffness is never identified.
+// at the bound it does not; so does a force below onset_ratio × the peak, or a map whose
+// elastic force pulls; and a negative stiffness is never identified.
 TEST(SmnnIdentifying, IdentifiedOnlyWhereTheMapFitsAndTheStiffnessIsPositive) {
   const Smnn net(IdentifyingSmnnParams());
   SmnnState s = Latched(net, 1e-3, 2e-4);
@@ -512,6 +512,17 @@ TEST(SmnnIdentifying, IdentifiedOnlyWhereTheMapFitsAndTheStiffnessIsPositive) {
   s.target = 0.99 * onset;
   EXPECT_FALSE(net.Identify(s, e, true).ok);
   s.target = 2.0 * onset;
+  // Nor where the map's elastic force, NNF − ∂NNF/∂ẋ·ẋ, pulls.
+  const double velocity = 1e-3;  // [m/s]
+  SmnnEval fast = net.Evaluate(s, s.origin + 0.5 * s.scale, velocity);
+  ASSERT_GT(fast.stiffness, 0.0);
+  ASSERT_NE(fast.damping, 0.0);
+  const double viscous = fast.damping * velocity;  // [N]
+  fast.force = viscous + 1e-9 * std::abs(viscous);
+  EXPECT_TRUE(net.Identify(s, fast, true).ok);
+  fast.force = viscous - 1e-3 * std::abs(viscous);
+  EXPECT_FALSE(net.Identify(s, fast, true).ok);
+  ASSERT_TRUE(net.Identify(s, e, true).ok);
   SmnnEval negative = e;
   negative.stiffness = -e.stiffness;
   EXPECT_FALSE(net.Identify(s, negative, true).ok);

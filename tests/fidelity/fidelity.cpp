@@ -96,7 +96,7 @@ std::vector<Case> Matrix() {
     for (double a : {0.5, 2.0, 10.0}) {
       c.push_back({"matrix", std::string(mname) + " amplitude " + std::to_string(a).substr(0, 4), {mat, amp(a)}, bands});
     }
-    for (double w : {1.0, 20.0}) {
+    for (double w : {1.0, 10.0, 15.0, 20.0}) {
       c.push_back({"matrix", std::string(mname) + " omega " + std::to_string(w).substr(0, 4), {mat, omega(w)}, bands});
     }
     c.push_back({"matrix", std::string(mname) + " ramp", {mat, ramp}, bands});
