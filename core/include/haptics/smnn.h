@@ -104,7 +104,11 @@
 // says (a 1 kN/m spring: 25-33 % low over the first 0.25 mm; Hunt-Crossley n = 1.5: 57 %
 // of the claims in the first 0.05 mm wrong).
 // A negative stiffness is never identified: every material this tool models is passive
-// and monotone in penetration.
+// and monotone in penetration. Nor is k where the map's elastic force, NNF − ∂NNF/∂ẋ·ẋ
+// (its force at ẋ = 0, every material here being linear in ṗ), is negative: the map has
+// then let its velocity term carry more than all of the force, trading ∂/∂x against ∂/∂ẋ
+// along a trajectory on which x and ẋ move together (gel at 20 rad/s: k half the truth
+// on the fast release).
 //
 // Re-identification. The position origin latches on a rising edge of the contact
 // detector only (never in the middle of a contact, e.g. right after the environment
