@@ -336,8 +336,9 @@ TEST(Memorize, StiffnessCurveRejectsBadRanges) {
 }
 
 // The reproduction's memorization (Figs. 12-13) as `hapticsim reproduce` runs it, on
-// two of the seeds whose sponge curve missed ±15 % at the former 100 epochs (seed 4:
-// 30.7 %, seed 6: 34.6 %, at 0.031 mm). The bounds are the issue's: each memorized
+// the two seeds whose sponge curve comes nearest ±15 % at 2000 epochs (seed 5: 13.2 %,
+// seed 4: 11.6 %; seed 5 missed at the former 1000, 16.1 % at 0.031 mm, seed 4 at 100,
+// 30.7 %). The bounds are the issue's: each memorized
 // curve within ±15 % of the truth at every one of its 50 points (steel: its band
 // medians, the jump ×2 at 0.05 mm being a step no smooth network matches pointwise),
 // and every imitation within 5 % RMS of the original's peak f_e. README: seeds 1-10.
@@ -364,7 +365,7 @@ void ExpectMemorizationHolds(std::uint64_t seed) {
 }
 
 TEST(Memorize, ReproductionHoldsSeed4) { ExpectMemorizationHolds(4); }
-TEST(Memorize, ReproductionHoldsSeed6) { ExpectMemorizationHolds(6); }
+TEST(Memorize, ReproductionHoldsSeed5) { ExpectMemorizationHolds(5); }
 
 }  // namespace
 }  // namespace haptics

@@ -181,7 +181,7 @@
         <li>duration <b data-config="duration">${esc(result.duration)}</b> s per material (gel, sponge, steel), seed <b data-config="seed">${esc(c.seed)}</b></li>
         <li>SMNN law: <b data-config="law">${esc(lawOf(c))}</b></li>
         <li>operator profile: <b>${esc(JSON.stringify(p))}</b>; memorization: ${esc(result.report?.memorization?.neurons)} neurons,
-          <b data-config="epochs">${esc(result.epochs)}</b> epochs (the reproduction's default is 1000)</li>
+          <b data-config="epochs">${esc(result.epochs)}</b> epochs (the reproduction's default is 2000)</li>
       </ul>
       <details><summary>Full configuration (JSON)</summary><pre>${esc(JSON.stringify(c, null, 2))}</pre></details>
     </section>`;

@@ -2,8 +2,8 @@
 // same computation as `hapticsim reproduce --figures` (report.h, paper_figures.h), on a
 // job worker, with progress by stage; its result is the figures' data.
 //
-//   POST /api/v1/reproductions  {"duration": 1-20 s (default 4), "epochs": 1-1000 (default
-//        the reproduction's 1000), "config": a configuration read as `hapticsim
+//   POST /api/v1/reproductions  {"duration": 1-20 s (default 4), "epochs": 1-2000 (default
+//        the reproduction's 2000), "config": a configuration read as `hapticsim
 //        reproduce --config FILE` reads its file (default: config/default.json)}
 //   GET  /api/v1/jobs/{id}           state, progress, stage (handlers_jobs.cpp)
 //   GET  /api/v1/jobs/{id}/result    {config, duration, epochs, report, tables, laws}
@@ -23,7 +23,7 @@ using nlohmann::json;
 
 namespace {
 
-//! The duration cap keeps one job to about a minute of a core even at 1000 epochs.
+//! The duration cap keeps one job to about two minutes of a core even at 2000 epochs.
 constexpr double kMaxDuration = 20.0;
 
 //! Thrown from the progress callback to stop the reproduction once the job is cancelled

@@ -31,7 +31,7 @@ async function main() {
   const base = h.base, token = h.token;
 
   // The REST contract: bad inputs named, nothing queued; the duration capped.
-  for (const [body, field] of [[{ duration: 600 }, 'duration'], [{ epochs: 0 }, 'epochs'], [{ duration: 'x' }, 'duration'],
+  for (const [body, field] of [[{ duration: 600 }, 'duration'], [{ epochs: 0 }, 'epochs'], [{ epochs: 2001 }, 'epochs'], [{ duration: 'x' }, 'duration'],
     [{ config: { seed: -1 } }, 'config.seed'], [{ config: { estimator: { smnn: { alpha: 'fast' } } } }, 'config.estimator.smnn.alpha'],
     [{ nope: 1 }, 'nope']]) {
     const r = await rest('POST', '/reproductions', body);

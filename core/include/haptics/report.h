@@ -85,10 +85,11 @@ struct ReproductionReport {
 //! ẋ ≈ 21 mm/s), so ∂NNF/∂x at ẋ = 0 there is an extrapolation that settles only once
 //! the impact samples and the slow samples next to them are both fitted closely: it is
 //! learned last. At 100 epochs the training RMS of S is still falling (0.005 N) and
-//! the sponge curve misses ±15 % near the surface on 8 of seeds 1-10 (17.9-34.6 %);
-//! 1000 epochs (RMS ≈ 0.0035 N) is where it has settled (README: seeds 1-10).
+//! the sponge curve misses ±15 % near the surface on 8 of seeds 1-10 (17.9-34.6 %); at
+//! 1000 on seed 5 still (16.1 %, at the first point, 0.031 mm); at 2000 every seed 1-10
+//! is within it (at most 13.2 %, README).
 inline constexpr int kMemorizationNeurons = 26;
-inline constexpr int kMemorizationEpochs = 1000;
+inline constexpr int kMemorizationEpochs = 2000;
 
 //! Fig. 13: gel and sponge pressed by the unidirectional ramp of Fig. 12 (5 N/s up
 //! to 13 N, 3 s), memorized into one network of `neurons` with the sponge shifted by
