@@ -321,18 +321,14 @@ StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contac
   // (k_sd = 0): it claims every contact sample, and the scorer shows what that is worth.
   const bool confident = p_.metric == SmnnMetric::kEuclidean || out.sd <= p_.confidence.sd_ratio * std::abs(e.stiffness);
   const bool fits = p_.confidence.fit_ratio <= 0.0 || std::abs(s.residual) <= p_.confidence.fit_ratio * s.target_peak;
-  // The map's elastic force, NNF − ∂NNF/∂ẋ·ẋ (its force at ẋ = 0: every material here is
-  // linear in ṗ), must not pull: where the map lets its velocity term carry more than
-  // all of the force, it has traded ∂/∂x against ∂/∂ẋ along a trajectory on which x and
-  // ẋ move together, and its slope there is not the material's (gel at 20 rad/s: k half
-  // the truth on the fast release, 5.9 % of the claims wrong on seed 2).
-  const double viscous = e.damping * e.input(1) * VelocityScale(s);  // ∂NNF/∂ẋ·ẋ [N]
-  const bool passive = p_.metric == SmnnMetric::kEuclidean || (e.stiffness > 0.0 && e.force - viscous >= 0.0);
+  const double v = e.input(1) * VelocityScale(s);  // ẋ [m/s]
+  // Passive: k > 0, and the map's elastic force NNF − ∂NNF/∂ẋ·ẋ does not pull (header).
+  const bool passive = p_.metric == SmnnMetric::kEuclidean || (e.stiffness > 0.0 && e.force - e.damping * v >= 0.0);
   const bool past_onset = s.target >= p_.confidence.onset_ratio * s.target_peak;
   // Information about ∂f/∂x comes only from a contact that moves: a held force fits the
   // map at one point whatever its slope there, and σ_S² and the activity decay while it
   // is held, so without this a step's plateau would be claimed at whatever k the impact left.
-  const double rate = std::abs(e.input(1)) * VelocityScale(s) / Scale(s);  // |ẋ|/scale
+  const double rate = std::abs(v) / Scale(s);  // |ẋ|/scale
   if (std::isfinite(rate)) s.motion += (rate - s.motion) / p_.confidence.motion_samples;
   const bool moving = p_.metric == SmnnMetric::kEuclidean || p_.confidence.motion_min <= 0.0 ||
                       s.motion >= p_.confidence.motion_min;
