@@ -62,6 +62,10 @@ set_tests_properties(fidelity PROPERTIES TIMEOUT 300)
 # issue's targets there keeps meeting them.
 add_test(NAME fidelity_full COMMAND fidelity --full)
 set_tests_properties(fidelity_full PROPERTIES TIMEOUT 300)
+# The pointwise comparison of runs behind the README's lead figures, against the scorer.
+add_test(NAME compare_runs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fidelity/compare_runs_test.py $<TARGET_FILE:hapticsim>)
+set_tests_properties(compare_runs PROPERTIES TIMEOUT 120)
+
 # Ten-minute runs of each preset: the stiffness holds (tests/long_run_test.py).
 add_test(NAME long_runs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/long_run_test.py $<TARGET_FILE:hapticsim>)
 set_tests_properties(long_runs PROPERTIES TIMEOUT 600)
