@@ -78,7 +78,7 @@ def main():
                 other = run(a.hapticsim, seed + a.second_seed_offset, a.duration, a.set + a.second_set,
                             os.path.join(tmp, "b.csv"))
                 agree = [i for i in claims if (a.first_ok_only or other[i]["k_ok"] > 0.5)
-                         and abs(rows[i]["k_nn"] / other[i]["k_nn"] - 1.0) <= a.band]
+                         and abs(rows[i]["k_nn"] - other[i]["k_nn"]) <= a.band * abs(other[i]["k_nn"])]
                 agree_wrong = sum(abs(ratio[i] - 1.0) > 0.25 for i in agree) / max(1, len(agree))
                 agree_coverage = len(agree) / max(1, len(contact))
                 line += (f"; agreeing within {100 * a.band:.0f} %: coverage {100 * agree_coverage:.1f} %, "
