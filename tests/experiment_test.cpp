@@ -151,6 +151,25 @@ TEST(Experiment, AHeldForceIsNotIdentifiedAndTheStiffnessHolds) {
   }
 }
 
+// The impact of a step settles into the plateau over about half a second. The motion
+// test averages |ẋ|/scale over 20 ms: over 50 ms the average still carried the impact
+// when the settling map's k_sd fell below its bound, and seeds 3, 5 and 6 claimed
+// 0.2-0.5 % of their contact at t 0.70-0.73 s, at 1.4-2.4 × k_true, all of it wrong.
+TEST(Experiment, TheSettlingAfterAStepIsNotClaimed) {
+  for (int seed = 1; seed <= 10; ++seed) {
+    const nlohmann::json step = {{"type", "step"}, {"level", 8.0}, {"at", 0.2}};
+    Experiment e(LoadExperimentConfig({{"seed", seed}, {"operator", {{"profile", step}}}}));
+    long long claimed = 0, wrong = 0;
+    for (int i = 0; i < 15000; ++i) {  // 1.5 s: the impact and its settling
+      const TelemetryRecord& r = e.Step();
+      if (r.k_ok == 0.0 || r.p <= 0.0) continue;
+      ++claimed;
+      wrong += std::abs(r.k_nn / r.k_true - 1.0) > 0.25;
+    }
+    EXPECT_EQ(wrong, 0) << "seed " << seed << ": " << claimed << " claims";
+  }
+}
+
 // A press far deeper than the one that latched the unit (a softening material: 20 kN/m
 // at contact falling to 5 kN/m at 0.8 mm, so the 13 N press goes 28 times deeper than the
 // 1 N one) leaves the neurons' range; the network restarts with a fitted unit at the

@@ -63,6 +63,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.confidence.fit_ratio = 0.006;
   p.confidence.onset_ratio = 0.01;
   p.confidence.motion_min = 0.01;
+  p.confidence.motion_samples = 200;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
   p.boundary_damping = 0.1;

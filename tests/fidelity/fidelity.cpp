@@ -140,6 +140,7 @@ const std::vector<std::string> kMeetsTargets = {
     "gel amplitude 0.50",
     "gel amplitude 2.00",
     "gel omega 1.00",
+    "gel step",
     "gel chirp",
     "gel table",
     "gel mass 0.09",

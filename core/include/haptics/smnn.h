@@ -93,7 +93,9 @@
 // map fits the present force, |S| ≤ `confidence.fit_ratio` × the peak force seen, and the
 // contact moves: the mean of |ẋ|/scale over `confidence.motion_samples` is at least
 // `confidence.motion_min` (1/s; a held force, e.g. a step's plateau, says nothing of the
-// slope, and its σ_S² falls to nothing while the map fits one point); otherwise
+// slope, and its σ_S² falls to nothing while the map fits one point; the identifying
+// configuration averages over 200 samples, 20 ms, short enough that the mean no longer
+// carries a step's impact when the settling map's k_sd falls below its bound); otherwise
 // the published stiffness holds its last identified value (never wanders). The fit test
 // matters where the statistics cannot see a bad map: a relative sd is easily small on
 // an absurdly large |k|, and the averaged σ_S² lags a map that has just gone wrong here.
