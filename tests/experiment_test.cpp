@@ -153,20 +153,40 @@ TEST(Experiment, AHeldForceIsNotIdentifiedAndTheStiffnessHolds) {
 
 // The impact of a step settles into the plateau over about half a second. The motion
 // test averages |ẋ|/scale over 20 ms: over 50 ms the average still carried the impact
-// when the settling map's k_sd fell below its bound, and seeds 3, 5 and 6 claimed
+// when the settling map's k_sd fell below its bound, and gel seeds 3, 5 and 6 claimed
 // 0.2-0.5 % of their contact at t 0.70-0.73 s, at 1.4-2.4 × k_true, all of it wrong.
+// The other cases are the README's outside the matrix (other levels, materials, a heavier
+// plant, a table of holds): none claims a wrong stiffness in 10 s.
 TEST(Experiment, TheSettlingAfterAStepIsNotClaimed) {
-  for (int seed = 1; seed <= 10; ++seed) {
-    const nlohmann::json step = {{"type", "step"}, {"level", 8.0}, {"at", 0.2}};
-    Experiment e(LoadExperimentConfig({{"seed", seed}, {"operator", {{"profile", step}}}}));
-    long long claimed = 0, wrong = 0;
-    for (int i = 0; i < 15000; ++i) {  // 1.5 s: the impact and its settling
-      const TelemetryRecord& r = e.Step();
-      if (r.k_ok == 0.0 || r.p <= 0.0) continue;
-      ++claimed;
-      wrong += std::abs(r.k_nn / r.k_true - 1.0) > 0.25;
+  auto step = [](double level, double at) { return nlohmann::json{{"type", "step"}, {"level", level}, {"at", at}}; };
+  const nlohmann::json gel = {{"type", "preset"}, {"name", "gel"}};
+  const nlohmann::json cases[] = {
+      {{"operator", {{"profile", step(8.0, 0.2)}}}},
+      {{"operator", {{"profile", step(13.0, 0.2)}}}},
+      {{"operator", {{"profile", step(3.0, 0.5)}}}},
+      {{"environment", {{"type", "preset"}, {"name", "sponge"}}}, {"operator", {{"profile", step(10.0, 0.3)}}}},
+      {{"environment", {{"type", "preset"}, {"name", "steel"}}}, {"operator", {{"profile", step(13.0, 0.2)}}}},
+      {{"environment", {{"type", "kelvin_voigt"}, {"k", 1000.0}, {"b", 0.0}}}, {"operator", {{"profile", step(8.0, 0.2)}}}},
+      {{"environment", gel}, {"plant", {{"mass", 0.15}}}, {"operator", {{"profile", step(8.0, 0.2)}}}},
+      {{"environment", gel},
+       {"operator",
+        {{"profile",
+          {{"type", "table"}, {"points", {{0, 0}, {1, 8}, {3, 8}, {4, 2}, {6, 2}, {7, 12}, {10, 12}}}}}}}},
+  };
+  for (const nlohmann::json& c : cases) {
+    for (int seed = 1; seed <= 10; ++seed) {
+      nlohmann::json j = c;
+      j["seed"] = seed;
+      Experiment e(LoadExperimentConfig(j));
+      long long claimed = 0, wrong = 0;
+      for (int i = 0; i < 100000; ++i) {  // 10 s
+        const TelemetryRecord& r = e.Step();
+        if (r.t < 0.5 || r.k_ok == 0.0 || r.p <= 0.0) continue;  // the scorer's contact (issue 7)
+        ++claimed;
+        wrong += std::abs(r.k_nn / r.k_true - 1.0) > 0.25;
+      }
+      EXPECT_EQ(wrong, 0) << c.dump() << " seed " << seed << ": " << claimed << " claims";
     }
-    EXPECT_EQ(wrong, 0) << "seed " << seed << ": " << claimed << " claims";
   }
 }
 
