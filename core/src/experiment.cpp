@@ -142,8 +142,18 @@ const TelemetryRecord& Experiment::Step() {
   //    loop of every slave sub-step.
   const Contact contact = env.Evaluate(slave.x, slave.v);
   const MotorState master_next = StepMotor(plant, master, i_m, [f_h](double, double) { return f_h; }, T);
-  const MotorState slave_next =
-      StepMotor(plant, slave, i_s, [&env](double x, double v) { return -env.Evaluate(x, v).force; }, T);
+  //    The first sub-step starts at (slave.x, slave.v), where `contact` was just evaluated
+  //    (Evaluate is const and pure): reused, not evaluated twice.
+  const MotorState slave_next = StepMotor(
+      plant, slave, i_s,
+      [&env, &contact, first = true](double x, double v) mutable {
+        if (first) {
+          first = false;
+          return -contact.force;
+        }
+        return -env.Evaluate(x, v).force;
+      },
+      T);
 
   // 7. Commit, unless the loop diverged: then keep the last good state and stop.
   const double check = master_next.x + master_next.v + slave_next.x + slave_next.v + dob_m.z + dob_s.z + rfob_m.z +
