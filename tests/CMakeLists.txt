@@ -65,6 +65,8 @@ set_tests_properties(fidelity_full PROPERTIES TIMEOUT 300)
 # The pointwise comparison of runs behind the README's lead figures, against the scorer.
 add_test(NAME compare_runs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fidelity/compare_runs_test.py $<TARGET_FILE:hapticsim>)
 set_tests_properties(compare_runs PROPERTIES TIMEOUT 120)
+add_test(NAME random_cases COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fidelity/random_cases_test.py $<TARGET_FILE:hapticsim>)
+set_tests_properties(random_cases PROPERTIES TIMEOUT 120)
 
 # Ten-minute runs of each preset: the stiffness holds (tests/long_run_test.py).
 add_test(NAME long_runs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/long_run_test.py $<TARGET_FILE:hapticsim>)

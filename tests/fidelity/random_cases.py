@@ -7,6 +7,7 @@ score` over three run seeds. A case is flagged when its worst wrong share exceed
 issue's 1 %.
 
   random_cases.py HAPTICSIM [--seed 11] [--cases 60] [--duration 10] [--materials all|no-steel]
+                  [--set P=V ...]   (added to every run, e.g. an estimator setting)
 
 Each case has:
 - a material: Kelvin-Voigt (k 1e3-2e5 N/m, b 0-100), Hunt-Crossley (k 3e3-3e6, n 1-2,
@@ -65,11 +66,13 @@ def cases(seed, count, steel):
     return [(material(rng, steel), profile(rng), rng.choice([0.1, 0.12, 0.12, 0.14])) for _ in range(count)]
 
 
-def score(sim, case, seed, duration):
+def score(sim, case, seed, duration, sets):
     env, prof, mass = case
     cmd = [sim, "score", "--duration", str(duration), "--json", "--set", f"seed={seed}",
            "--set", "environment=" + json.dumps(env), "--set", "operator.profile=" + json.dumps(prof),
            "--set", f"plant.mass={mass}"]
+    for s in sets:
+        cmd += ["--set", s]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         return None, r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit {r.returncode}"
@@ -83,11 +86,12 @@ def main():
     ap.add_argument("--cases", type=int, default=60)
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--materials", choices=["all", "no-steel"], default="all")
+    ap.add_argument("--set", action="append", default=[])
     a = ap.parse_args()
     drawn = cases(a.seed, a.cases, a.materials == "all")
     flagged = held = unstable = 0
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        runs = {(i, s): pool.submit(score, a.hapticsim, c, s, a.duration) for i, c in enumerate(drawn) for s in RUN_SEEDS}
+        runs = {(i, s): pool.submit(score, a.hapticsim, c, s, a.duration, a.set) for i, c in enumerate(drawn) for s in RUN_SEEDS}
         for i, (env, prof, mass) in enumerate(drawn):
             results = [runs[(i, s)].result() for s in RUN_SEEDS]
             label = f"{json.dumps(env)} | {json.dumps(prof)} | mass {mass}"
