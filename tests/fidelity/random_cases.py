@@ -8,6 +8,7 @@ issue's 1 %.
 
   random_cases.py HAPTICSIM [--seed 11] [--cases 60] [--duration 10] [--materials all|no-steel]
                   [--set P=V ...]   (added to every run, e.g. an estimator setting)
+                  [--max-flagged N] (exit 1 when more than N cases are flagged: a ratchet)
 
 Each case has:
 - a material: Kelvin-Voigt (k 1e3-2e5 N/m, b 0-100), Hunt-Crossley (k 3e3-3e6, n 1-2,
@@ -26,6 +27,7 @@ import concurrent.futures
 import json
 import random
 import subprocess
+import sys
 
 RUN_SEEDS = (1, 2, 3)
 
@@ -87,6 +89,7 @@ def main():
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--materials", choices=["all", "no-steel"], default="all")
     ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--max-flagged", type=int, default=None)
     a = ap.parse_args()
     drawn = cases(a.seed, a.cases, a.materials == "all")
     flagged = held = unstable = 0
@@ -109,7 +112,11 @@ def main():
                   f"{'  WRONG > 1 %' if flag else ''}  {label}")
     print(f"{a.cases} cases (seed {a.seed}, run seeds 1-3, {a.duration:g} s): wrong share above 1 % in {flagged}, "
           f"at most 1 % in {held}, not scored (unstable) {unstable}")
+    if a.max_flagged is not None and flagged > a.max_flagged:
+        print(f"more than {a.max_flagged} flagged: FAIL")
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
