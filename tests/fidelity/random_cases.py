@@ -12,8 +12,8 @@ issue's 1 %.
 
 Each case has:
 - a material: Kelvin-Voigt (k 1e3-2e5 N/m, b 0-100), Hunt-Crossley (k 3e3-3e6, n 1-2,
-  λ 0-100), a piecewise stiffness table of three knots (the stiffness rising or falling
-  ×0.3-×5 over 0.2-3 mm), or a preset;
+  λ 0-100), a piecewise stiffness table of three knots (k constant to a knot at 0.2-1 mm,
+  then ×0.3, ×2 or ×5 at three times that depth), or a preset;
 - a surface at 0-4 mm;
 - a profile: a sinusoid (0.7-12 N, 1.5-12 rad/s), a chirp (to 1-2.5 Hz), or a table of
   nine random holds;
