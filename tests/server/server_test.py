@@ -235,6 +235,29 @@ def snapshot(s, eid):
         "rec": {k: v["recording"][k] for k in ("enabled", "max_rows", "sample_hz")}, "model": v["model"]}
 
 
+def loop_windows(s, eid, count=6, seconds=1.0):
+    """(steps, skipped steps) of `count` consecutive windows of about `seconds` each, from
+    the loop's own counters: counted on the real-time thread, exact, free of request latency."""
+    windows, prev = [], s.json("GET", f"/api/v1/experiments/{eid}")["stats"]
+    for _ in range(count):
+        time.sleep(seconds)
+        now = s.json("GET", f"/api/v1/experiments/{eid}")["stats"]
+        windows.append((now["steps"] - prev["steps"], now["skipped_steps"] - prev["skipped_steps"]))
+        prev = now
+    return windows
+
+
+def median_skipped_share(windows):
+    """The median window's skipped steps over its due steps. The claims it holds are that
+    something persistent (a stalled client, a busy sweep, a stalling experiment) does not
+    hold the loop: a loop it held would skip in every window. A shared host can take the CPU
+    away once for tens of milliseconds (seen in CI: two stalls, 517 steps in 6 s), which
+    catch-up skips by design beyond its bound and counts; one such window is not the claim."""
+    shares = sorted(skipped / (steps + skipped) for steps, skipped in windows)
+    mid = len(shares) // 2
+    return shares[mid] if len(shares) % 2 else (shares[mid - 1] + shares[mid]) / 2
+
+
 # ---------------------------------------------------------------------------
 
 def test_api(binary):

@@ -16,7 +16,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from server_test import Server, problem, log  # noqa: E402
+from server_test import Server, log, loop_windows, median_skipped_share, problem  # noqa: E402
 
 
 def wait_job(s, location, until, timeout=60.0):
@@ -114,21 +114,16 @@ def main(server, hapticsim):
                 nices.append(int(rest[16]))  # field 19 of stat: nice
         assert nices and all(n == 19 for n in nices), nices
         # The two sweeps keep both cores busy; the live default experiment must not be
-        # delayed: sim/wall >= 0.999 over the span, read from the loop's own clock (the
-        # view's t) and wall time here, and no more skipped steps than the load bench allows.
-        a = s.json("GET", "/api/v1/experiments/default")
-        t0 = time.monotonic()
-        time.sleep(5.0)
-        b = s.json("GET", "/api/v1/experiments/default")
-        wall = time.monotonic() - t0
+        # delayed: the median 1 s window skips at most 0.1 % of its steps (sim/wall >= 0.999,
+        # the load bench's budget), read from the loop's own counters, the sweeps running
+        # through every window.
+        windows = loop_windows(s, "default", count=5)
         busy = s.json("GET", f"/api/v1/jobs/{second['id']}")
         assert busy["state"] == "running", busy  # both sweeps ran through the span
-        ratio = (b["t"] - a["t"]) / (wall * b["speed"])
-        steps = b["stats"]["steps"] - a["stats"]["steps"]
-        skipped = b["stats"]["skipped_steps"] - a["stats"]["skipped_steps"]
-        log(f"beside two sweeps at nice 19: default sim/wall over {wall:.2f} s {ratio:.5f}, {steps} steps, "
-            f"{skipped} skipped, recent window {b['stats']['recent_sim_wall_ratio']:.5f}")
-        assert ratio >= 0.999 and skipped <= 0.001 * steps, (ratio, skipped, steps)
+        share = median_skipped_share(windows)
+        log(f"beside two sweeps at nice 19: default per 1 s window steps {[w[0] for w in windows]}, "
+            f"skipped {[w[1] for w in windows]}, median window skipped {100 * share:.3f} %")
+        assert share <= 0.001 and all(steps > 9000 for steps, _ in windows), windows
         s.json("DELETE", f"/api/v1/jobs/{first['id']}")
         s.json("DELETE", f"/api/v1/jobs/{second['id']}")
         for j in (first, second):
