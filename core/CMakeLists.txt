@@ -36,6 +36,25 @@ target_link_libraries(haptics_sim PUBLIC Eigen3::Eigen)
 # no results change (full-rate `hapticsim run` CSVs byte-identical; 2091 -> 2076
 # instructions per step).
 target_compile_options(haptics_sim PRIVATE ${HAPTICS_WARNINGS} -fno-math-errno)
+# Link-time optimization of the simulation (GCC): where a program links with
+# haptics_link_optimized(), the step's calls across these sources (SMNN, RLS, observers,
+# environment, operator) are inlined and specialized at link time. The objects are fat:
+# programs linked without it (the unit tests) run the same sources compiled as usual.
+# Neither changes a result: the build has no FMA and no fast-math, so every operation
+# rounds as written (full-rate `hapticsim run` CSVs of nine configurations identical;
+# CTest lto_bit_identical compares hapticsim with hapticsim-no-lto).
+option(HAPTICS_LTO "Link-time optimization of the simulation in hapticsim, haptic-server and the benchmarks" ON)
+set(HAPTICS_LTO_ACTIVE OFF)
+if(HAPTICS_LTO AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT HAPTICS_FUZZ AND NOT HAPTICS_SANITIZE)
+  set(HAPTICS_LTO_ACTIVE ON)
+  target_compile_options(haptics_sim PRIVATE -flto=auto -ffat-lto-objects)
+endif()
+set(HAPTICS_LTO_ACTIVE ${HAPTICS_LTO_ACTIVE} PARENT_SCOPE)
+function(haptics_link_optimized target)
+  if(HAPTICS_LTO_ACTIVE)
+    target_link_options(${target} PRIVATE -flto=auto)
+  endif()
+endfunction()
 # The SMNN kernels' four-lane vectors never cross a non-inlined call, so the compilers'
 # note that passing them by value differs between AVX and SSE builds does not apply.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

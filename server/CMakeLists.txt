@@ -46,11 +46,13 @@ target_compile_options(haptics_server_lib PRIVATE ${HAPTICS_WARNINGS})
 
 add_executable(haptic-server src/main.cpp)
 target_link_libraries(haptic-server PRIVATE haptics_server_lib)
+haptics_link_optimized(haptic-server)
 target_compile_options(haptic-server PRIVATE ${HAPTICS_WARNINGS})
 
 # Load benchmark (bench/load.cpp): N experiments, one streaming client each.
 add_executable(haptic-load-bench bench/load.cpp)
 target_link_libraries(haptic-load-bench PRIVATE haptics_server_lib)
+haptics_link_optimized(haptic-load-bench)
 target_compile_options(haptic-load-bench PRIVATE ${HAPTICS_WARNINGS})
 
 # The Foxglove WebSocket protocol: messages, the client-message handler (no sockets, no

@@ -34,6 +34,12 @@ gtest_discover_tests(mcap_tests DISCOVERY_TIMEOUT 60)
 # The CLI end to end: exit codes and outputs (tests/cli_test.sh).
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:hapticsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.sh $<TARGET_FILE:hapticsim>)
+# Link-time optimization changes no result: hapticsim against the same objects linked as usual.
+if(TARGET hapticsim-no-lto)
+  add_test(NAME lto_bit_identical
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lto_bit_identical.sh $<TARGET_FILE:hapticsim> $<TARGET_FILE:hapticsim-no-lto>)
+  set_tests_properties(lto_bit_identical PROPERTIES TIMEOUT 120)
+endif()
 # docker/k8s/sweep-job.yaml: YAML, consistent with the Dockerfile, its arguments run shard by shard.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME k8s_sweep_job

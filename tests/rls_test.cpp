@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -205,6 +206,53 @@ TEST(Rls, StepMatchesTheTextbookForm) {
   EXPECT_EQ(fast.updates, slow.updates);
   std::printf("RlsStep against the textbook form: worst one-step relative difference %.2e; after 5 s: theta %.2e, P %.2e\n",
               worst_step, relative(fast.theta, slow.theta), relative(fast.covariance, slow.covariance));
+}
+
+// RlsStepPair runs two fits in the two lanes of SSE2 vectors: bit for bit two RlsSteps.
+// Two parameter sets (shorter memories than the defaults, so that P reaches its cap), 20000 steps of random regressors: rich ones, and stretches of a constant
+// regressor in which forgetting winds P up to the trace cap; and non-finite or
+// overflowing targets in one lane or both, which each lane must skip on its own.
+TEST(Rls, PairIsTwoSteps) {
+  const RlsParams pa{.forgetting = 0.993};
+  const RlsParams pb{.forgetting = 0.99, .initial_variance = 100.0, .residual_samples = 500};
+  RlsFit a = InitialFit(pa), b = InitialFit(pb), a_ref = a, b_ref = b;
+  std::uint64_t z = 11;
+  const auto uniform = [&z] {
+    z = z * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(z >> 11) * 0x1.0p-53 - 0.5;
+  };
+  const auto same = [](const RlsFit& x, const RlsFit& y) {
+    return std::memcmp(x.theta.data(), y.theta.data(), sizeof(double) * 3) == 0 &&
+           std::memcmp(x.covariance.data(), y.covariance.data(), sizeof(double) * 9) == 0 &&
+           std::memcmp(&x.residual_var, &y.residual_var, sizeof(double)) == 0 && x.updates == y.updates;
+  };
+  int capped_a = 0, capped_b = 0, skipped_a = 0, skipped_b = 0;
+  for (int n = 0; n < 20000; ++n) {
+    const bool rich = (n / 2000) % 2 == 0;
+    const Eigen::Vector3d phi_a = rich ? Eigen::Vector3d(uniform(), 3 * uniform(), 1.0) : Eigen::Vector3d(0, 0, 1);
+    const Eigen::Vector3d phi_b = rich ? Eigen::Vector3d(1.0, uniform(), 0.1 * uniform()) : Eigen::Vector3d(1, 0, 0);
+    double y_a = 5 * uniform() + 6 * phi_a(0), y_b = uniform() + phi_b(1);
+    if (n % 97 == 0) y_a = std::numeric_limits<double>::quiet_NaN();
+    if (n % 89 == 0) y_b = 1.7e308;  // overflows θ where the gain is large
+    if (n % 83 == 0) y_b = -std::numeric_limits<double>::quiet_NaN();
+    if (n % 1013 == 0) y_a = y_b = std::numeric_limits<double>::infinity();
+    const long long ua = a_ref.updates, ub = b_ref.updates;
+    RlsStep(a_ref, phi_a, y_a, pa);
+    RlsStep(b_ref, phi_b, y_b, pb);
+    RlsStepPair(a, phi_a, y_a, pa, b, phi_b, y_b, pb);
+    ASSERT_TRUE(same(a, a_ref)) << "step " << n << ", lane a";
+    ASSERT_TRUE(same(b, b_ref)) << "step " << n << ", lane b";
+    skipped_a += a_ref.updates == ua, skipped_b += b_ref.updates == ub;
+    capped_a += std::abs(a_ref.covariance.trace() - 3 * pa.initial_variance) < 1e-9 * pa.initial_variance;
+    capped_b += std::abs(b_ref.covariance.trace() - 3 * pb.initial_variance) < 1e-9 * pb.initial_variance;
+  }
+  // Every path was taken: the cap in each lane, skips in each lane.
+  EXPECT_GT(capped_a, 100);
+  EXPECT_GT(capped_b, 100);
+  EXPECT_GT(skipped_a, 100);
+  EXPECT_GT(skipped_b, 100);
+  std::printf("RlsStepPair = two RlsSteps over 20000 steps: capped %d / %d, skipped %d / %d\n", capped_a, capped_b,
+              skipped_a, skipped_b);
 }
 
 TEST(Rls, RejectsBadParamsNamingThePath) {

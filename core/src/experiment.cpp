@@ -134,9 +134,21 @@ const TelemetryRecord& Experiment::Step() {
   double s = nn.force - fhat_s;
   if (config_.estimator.smnn_learn == LearnWhen::kAlways || in_contact) s = smnn_.Learn(st.smnn, nn, fhat_s);
   const StiffnessEstimate k_nn = smnn_.Identify(st.smnn, nn, in_contact);
-  rls_.Update(st.rls, slave.x, slave.v, fhat_s, in_contact);
+  //    The two baselines' RLS steps, paired where both learn (RlsStepPair: bit for bit
+  //    the two steps).
+  Eigen::Vector3d phi_kv;
+  const bool learn_kv = rls_.Regressor(st.rls, slave.x, slave.v, in_contact, phi_kv);
+  const HuntCrossleyEstimator::Regression hc_r =
+      hc_.Regressor(st.hc, slave.x, slave.v, fhat_s, config_.estimator.contact_force);
+  if (learn_kv && hc_r.usable) {
+    RlsStepPair(st.rls.fit, phi_kv, fhat_s, rls_.params(), st.hc.fit, hc_r.phi, hc_r.y, hc_.params().rls);
+  } else if (learn_kv) {
+    RlsStep(st.rls.fit, phi_kv, fhat_s, rls_.params());
+  } else if (hc_r.usable) {
+    RlsStep(st.hc.fit, hc_r.phi, hc_r.y, hc_.params().rls);
+  }
   const RlsEstimate kv = rls_.Estimate(st.rls);
-  const RlsEstimate hc = hc_.Update(st.hc, slave.x, slave.v, fhat_s, config_.estimator.contact_force);
+  const RlsEstimate hc = hc_.Estimate(st.hc, hc_r);
 
   // 6. Plants over [t, t + T]: operator force held on the master, environment in the
   //    loop of every slave sub-step.

@@ -1,5 +1,7 @@
 #include "haptics/rls.h"
 
+#include <emmintrin.h>
+
 #include <cmath>
 
 #include "haptics/check.h"
@@ -59,6 +61,65 @@ void RlsStep(RlsFit& fit, const Eigen::Vector3d& phi, double y, const RlsParams&
   ++fit.updates;
 }
 
+void RlsStepPair(RlsFit& a, const Eigen::Vector3d& phi_a, double y_a, const RlsParams& pa, RlsFit& b,
+                 const Eigen::Vector3d& phi_b, double y_b, const RlsParams& pb) {
+  // RlsStep above, line for line, on __m128d (lane 0: a, lane 1: b). SSE2 is baseline
+  // x86-64 and rounds each lane as the scalar instruction does; the compiler cannot
+  // contract a multiply and an add of intrinsics here (no FMA in the baseline build).
+  const auto pair = [](double x, double y) { return _mm_set_pd(y, x); };
+  const Eigen::Matrix3d& A = a.covariance;
+  const Eigen::Matrix3d& B = b.covariance;
+  const __m128d f0 = pair(phi_a(0), phi_b(0)), f1 = pair(phi_a(1), phi_b(1)), f2 = pair(phi_a(2), phi_b(2));
+  const __m128d p00 = pair(A(0, 0), B(0, 0)), p01 = pair(A(0, 1), B(0, 1)), p02 = pair(A(0, 2), B(0, 2)),
+                p10 = pair(A(1, 0), B(1, 0)), p11 = pair(A(1, 1), B(1, 1)), p12 = pair(A(1, 2), B(1, 2)),
+                p20 = pair(A(2, 0), B(2, 0)), p21 = pair(A(2, 1), B(2, 1)), p22 = pair(A(2, 2), B(2, 2));
+  const auto add = _mm_add_pd;
+  const auto sub = _mm_sub_pd;
+  const auto mul = _mm_mul_pd;
+  const __m128d pphi0 = add(add(mul(p00, f0), mul(p01, f1)), mul(p02, f2));
+  const __m128d pphi1 = add(add(mul(p10, f0), mul(p11, f1)), mul(p12, f2));
+  const __m128d pphi2 = add(mul(p20, f0), add(mul(p21, f1), mul(p22, f2)));
+  const __m128d forgetting = pair(pa.forgetting, pb.forgetting);
+  const __m128d one = _mm_set1_pd(1.0);
+  const __m128d inv_denom =
+      _mm_div_pd(one, add(forgetting, add(add(mul(f0, pphi0), mul(f1, pphi1)), mul(f2, pphi2))));
+  const __m128d inv_forgetting = _mm_div_pd(one, forgetting);
+  const __m128d g0 = mul(pphi0, inv_denom), g1 = mul(pphi1, inv_denom), g2 = mul(pphi2, inv_denom);
+  const __m128d th0 = pair(a.theta(0), b.theta(0)), th1 = pair(a.theta(1), b.theta(1)),
+                th2 = pair(a.theta(2), b.theta(2));
+  const __m128d error = sub(pair(y_a, y_b), add(add(mul(f0, th0), mul(f1, th1)), mul(f2, th2)));
+  __m128d c00 = mul(sub(p00, mul(g0, pphi0)), inv_forgetting), c01 = mul(sub(p01, mul(g0, pphi1)), inv_forgetting),
+          c02 = mul(sub(p02, mul(g0, pphi2)), inv_forgetting), c11 = mul(sub(p11, mul(g1, pphi1)), inv_forgetting),
+          c12 = mul(sub(p12, mul(g1, pphi2)), inv_forgetting), c22 = mul(sub(p22, mul(g2, pphi2)), inv_forgetting);
+  const __m128d cap = mul(_mm_set1_pd(3.0), pair(pa.initial_variance, pb.initial_variance));
+  const __m128d trace = add(c00, add(c11, c22));
+  // RlsStep's `if (trace > cap)` per lane: the factor is cap/trace where the trace is
+  // over the cap and exactly 1 elsewhere (x·1 = x for every x, signed zeros included).
+  const __m128d over = _mm_cmpgt_pd(trace, cap);
+  const __m128d shrink = _mm_or_pd(_mm_and_pd(over, _mm_div_pd(cap, trace)), _mm_andnot_pd(over, one));
+  c00 = mul(c00, shrink), c01 = mul(c01, shrink), c02 = mul(c02, shrink), c11 = mul(c11, shrink),
+  c12 = mul(c12, shrink), c22 = mul(c22, shrink);
+  const __m128d t0 = add(th0, mul(g0, error)), t1 = add(th1, mul(g1, error)), t2 = add(th2, mul(g2, error));
+  // RlsStep's finiteness test: x·0 is ±0 for finite x and NaN for ±inf and NaN, and a sum
+  // with a NaN term is NaN in any order, so each lane keeps or skips exactly as there.
+  const __m128d zero = _mm_setzero_pd();
+  __m128d z = add(add(mul(t0, zero), mul(t1, zero)), mul(t2, zero));
+  z = add(z, add(add(mul(c00, zero), mul(c01, zero)), mul(c02, zero)));
+  z = add(z, add(add(mul(c11, zero), mul(c12, zero)), mul(c22, zero)));
+  z = add(z, mul(error, zero));
+  const int finite = _mm_movemask_pd(_mm_cmpeq_pd(z, zero));
+  const auto commit = [&](RlsFit& fit, int lane, const RlsParams& p) {
+    const auto at = [lane](__m128d v) { return lane == 0 ? _mm_cvtsd_f64(v) : _mm_cvtsd_f64(_mm_unpackhi_pd(v, v)); };
+    const double e = at(error), s01 = at(c01), s02 = at(c02), s12 = at(c12);
+    fit.theta = {at(t0), at(t1), at(t2)};
+    fit.covariance << at(c00), s01, s02, s01, at(c11), s12, s02, s12, at(c22);
+    fit.residual_var += (e * e - fit.residual_var) / p.residual_samples;
+    ++fit.updates;
+  };
+  if (finite & 1) commit(a, 0, pa);
+  if (finite & 2) commit(b, 1, pb);
+}
+
 double RlsVariance(const RlsFit& fit, const Eigen::Vector3d& g) {
   return fit.residual_var * g.dot(fit.covariance * g);
 }
@@ -72,9 +133,14 @@ RlsState RlsEstimator::Initial() const {
 }
 
 void RlsEstimator::Update(RlsState& s, double x, double v, double force, bool in_contact) const {
+  Eigen::Vector3d phi;
+  if (Regressor(s, x, v, in_contact, phi)) RlsStep(s.fit, phi, force, p_);
+}
+
+bool RlsEstimator::Regressor(RlsState& s, double x, double v, bool in_contact, Eigen::Vector3d& phi) const {
   if (!in_contact) {
     s.in_contact = false;
-    return;
+    return false;
   }
   if (!s.in_contact) {
     // New contact: re-centre the position regressor. The intercept absorbs the
@@ -83,8 +149,8 @@ void RlsEstimator::Update(RlsState& s, double x, double v, double force, bool in
     s.contact_reference = x;
     s.in_contact = true;
   }
-  const Eigen::Vector3d phi((x - s.contact_reference) / p_.position_scale, v / p_.velocity_scale, 1.0);
-  RlsStep(s.fit, phi, force, p_);
+  phi = {(x - s.contact_reference) / p_.position_scale, v / p_.velocity_scale, 1.0};
+  return true;
 }
 
 RlsEstimate RlsEstimator::Estimate(RlsState& s) const {

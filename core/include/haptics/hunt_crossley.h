@@ -45,6 +45,18 @@ class HuntCrossleyEstimator {
   //! Real-time safe.
   RlsEstimate Update(HuntCrossleyState& s, double x, double v, double force, double contact_force) const;
 
+  //! Update in its parts, so that the caller can pair the RLS step with another
+  //! (RlsStepPair): the contact bookkeeping and the regressor, then, after
+  //! RlsStep(s.fit, r.phi, r.y) where r.usable, the estimate.
+  struct Regression {
+    Eigen::Vector3d phi;  //!< [1, log(p/p_scale), ṗ/v_scale]
+    double y = 0.0;       //!< log F̂s
+    double p = 0.0;       //!< [m]
+    bool usable = false;  //!< learn on this sample
+  };
+  Regression Regressor(HuntCrossleyState& s, double x, double v, double force, double contact_force) const;
+  RlsEstimate Estimate(HuntCrossleyState& s, const Regression& r) const;
+
   const HuntCrossleyEstimatorParams& params() const { return p_; }
 
  private:

@@ -47,6 +47,13 @@ RlsFit InitialFit(const RlsParams& p);
 //! One RLS step on (φ, y); a step that would make θ or P non-finite is skipped.
 //! Real-time safe.
 void RlsStep(RlsFit& fit, const Eigen::Vector3d& phi, double y, const RlsParams& p);
+//! Two independent RLS steps at once, `a` in one lane of SSE2 vectors and `b` in the
+//! other: each lane performs RlsStep's operations in RlsStep's order, so the result is
+//! bit for bit that of RlsStep(a, …) and RlsStep(b, …) (RlsTest.PairIsTwoSteps). The
+//! step's two baselines learn on the same samples: paired, they cost one step's
+//! arithmetic. Real-time safe.
+void RlsStepPair(RlsFit& a, const Eigen::Vector3d& phi_a, double y_a, const RlsParams& pa, RlsFit& b,
+                 const Eigen::Vector3d& phi_b, double y_b, const RlsParams& pb);
 //! σ² gᵀPg: the variance of a function of θ with gradient g.
 double RlsVariance(const RlsFit& fit, const Eigen::Vector3d& g);
 
@@ -71,8 +78,12 @@ class RlsEstimator {
 
   RlsState Initial() const;
   //! One RLS update with the slave state and the RFOB force; frozen while
-  //! `in_contact` is false. Real-time safe.
+  //! `in_contact` is false. Real-time safe. Equal to Regressor, then RlsStep(s.fit, φ,
+  //! force) when it returns true.
   void Update(RlsState& s, double x, double v, double force, bool in_contact) const;
+  //! The contact bookkeeping of Update and its regressor φ; false while out of contact
+  //! (nothing to learn).
+  bool Regressor(RlsState& s, double x, double v, bool in_contact, Eigen::Vector3d& phi) const;
   //! The published estimate; updates the held value. Real-time safe.
   RlsEstimate Estimate(RlsState& s) const;
 
