@@ -96,7 +96,10 @@ def main(server, hapticsim):
 
         # Cancel: a long sweep stops after the point in progress. Sweeps share the job
         # pool's limit (limits.max_jobs = 2 here): a third is refused while two run.
-        long_body = {"grid": [{"path": "seed", "range": [1, 400]}], "config": {}, "duration": 6}
+        # The largest sweep the limits allow (400 points, 2400 simulated seconds), at a
+        # quarter of Table I's sample time so that it has four times the steps: a sweep
+        # at T = 0.1 ms took about 4 s of a core, and ended inside the windows below.
+        long_body = {"grid": [{"path": "seed", "range": [1, 400]}], "config": {"sample_time": 2.5e-5}, "duration": 6}
         first = s.json("POST", "/api/v1/sweeps", long_body, expect=202)
         second = s.json("POST", "/api/v1/sweeps", long_body, expect=202)
         problem(*s.req("POST", "/api/v1/sweeps", long_body, token="s3cret-token"), 429)
