@@ -7,7 +7,7 @@
 //   haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]
 //                     [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]
 //                     [--max-load X] [--operator-hz 10] [--recording-dir DIR|off]
-//                     [--ring-records 8192] [--lock-memory 1|0]
+//                     [--ring-records 8192] [--lock-memory 1|0] [--keep-cpus-awake 1|0]
 //
 // Recordings stream to disk as the shipped configuration has them (config/server.json:
 // recording.dir): by default into a new temporary directory, removed after each N;
@@ -235,7 +235,7 @@ std::vector<Counters> Read(haptics::server::App& app, const std::vector<std::str
 int main(int argc, char** argv) {
   std::vector<int> ns = {1, 32, 64, 128, 256};
   double seconds = 10, warmup = 1, frame_hz = 30, sample_hz = 1000, max_load = -1, operator_hz = 10;
-  int workers = 0, ring_records = 0, lock_memory = -1;
+  int workers = 0, ring_records = 0, lock_memory = -1, keep_cpus_awake = -1;
   std::string format = "binary32", recording_dir;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -251,12 +251,13 @@ int main(int argc, char** argv) {
     else if (a == "--recording-dir") recording_dir = v;
     else if (a == "--ring-records") ring_records = std::stoi(v);
     else if (a == "--lock-memory") lock_memory = std::stoi(v);
+    else if (a == "--keep-cpus-awake") keep_cpus_awake = std::stoi(v);
     else {
       std::fprintf(stderr,
                    "usage: haptic-load-bench [--n 1,32,64,128,256] [--seconds 10] [--warmup 1] [--frame-hz 30]\n"
                    "                         [--sample-hz 1000] [--format binary32|binary64|json] [--workers 0]\n"
                    "                         [--max-load X] [--operator-hz 10] [--recording-dir DIR|off]\n"
-                   "                         [--ring-records 8192] [--lock-memory 1|0]\n");
+                   "                         [--ring-records 8192] [--lock-memory 1|0] [--keep-cpus-awake 1|0]\n");
       return 2;
     }
   }
@@ -266,6 +267,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::printf("format: %s\n", format.c_str());
+  std::printf("cores kept awake (realtime.keep_cpus_awake): %s\n", keep_cpus_awake > 0 ? "yes" : "no");
   std::string temp_dir;
   if (recording_dir.empty()) {
     std::string pattern = (std::filesystem::temp_directory_path() / "haptic-load-XXXXXX").string();
@@ -300,6 +302,7 @@ int main(int argc, char** argv) {
     cfg.realtime.workers = workers;
     if (ring_records > 0) cfg.realtime.ring_records = ring_records;
     if (lock_memory >= 0) cfg.realtime.lock_memory = lock_memory != 0;
+    if (keep_cpus_awake >= 0) cfg.realtime.keep_cpus_awake = keep_cpus_awake != 0;
     if (max_load >= 0) cfg.realtime.max_load = max_load, cfg.realtime.tick_budget = std::max(cfg.realtime.tick_budget, max_load);
     auto app = std::make_unique<haptics::server::App>(cfg);
     net::io_context server_ioc{1};

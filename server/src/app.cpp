@@ -20,6 +20,7 @@ RtOptions LoopOptions(const ServerConfig& c) {
   o.sched_fifo = c.realtime.sched_fifo;
   o.priority = c.realtime.priority;
   o.lock_memory = c.realtime.lock_memory;
+  o.keep_cpus_awake = c.realtime.keep_cpus_awake;
   o.command_queue = static_cast<std::size_t>(c.realtime.command_queue);
   o.tick_budget = c.realtime.tick_budget;
   o.max_slots = static_cast<std::size_t>(c.limits.max_experiments) + 1;

@@ -74,6 +74,7 @@ void AddInfoRoutes(Router& router, const Services& s) {
                                      {"realtime",
                                       {{"sched_fifo", s.rt.sched_fifo_granted()},
                                        {"memory_locked", s.rt.memory_locked()},
+                                       {"cpus_kept_awake", s.rt.cpus_kept_awake()},
                                        {"workers", WorkersJson(s.rt)}}}});
               }});
   router.Add({"GET", "/api/v1/materials", "Material presets and environment types",

@@ -310,11 +310,39 @@ void RtLoop::Start() {
   const bool roomy = getrlimit(RLIMIT_MEMLOCK, &lim) == 0 &&
                      (lim.rlim_cur == RLIM_INFINITY || lim.rlim_cur >= (rlim_t{1} << 30));
   if (options_.lock_memory && !mlock_ok_ && (roomy || geteuid() == 0)) mlock_ok_ = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  if (options_.keep_cpus_awake && wakers_.empty()) StartWakers();
   for (auto& w : workers_) w->Start();
+}
+
+void RtLoop::StartWakers() {
+  // A SCHED_IDLE thread runs only when no other thread wants its core, and gives the
+  // core up at once, so it costs the others nothing but keeps the core from halting.
+  const int cores = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  wakers_stop_.store(false);
+  for (int core = 0; core < cores; ++core) {
+    wakers_.emplace_back([this, core] {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(core, &set);
+      sched_param sp{};
+      const bool ok = pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0 &&
+                      pthread_setschedparam(pthread_self(), SCHED_IDLE, &sp) == 0;
+      char name[16];
+      std::snprintf(name, sizeof name, "haptics-awake%d", core);
+      pthread_setname_np(pthread_self(), name);
+      if (!ok) return;
+      awake_count_.fetch_add(1);
+      while (!wakers_stop_.load(std::memory_order_relaxed)) __builtin_ia32_pause();
+      awake_count_.fetch_sub(1);
+    });
+  }
 }
 
 void RtLoop::Stop() {
   for (auto& w : workers_) w->Stop();
+  wakers_stop_.store(true);
+  for (auto& t : wakers_) t.join();
+  wakers_.clear();
 }
 
 bool RtLoop::PushFromNonRT(const Command& c) {

@@ -156,6 +156,12 @@ struct RtOptions {
   bool sched_fifo = true;
   int priority = 80;
   bool lock_memory = true;
+  //! One thread per core at SCHED_IDLE that spins while nothing else wants the core, so
+  //! that the core never halts between ticks. On a virtual machine a halted vCPU goes
+  //! back to the host, which may hand it back tens of milliseconds late: measured here,
+  //! 28 of 50 load-bench runs at N = 256 met the target without, 12 of 12 with
+  //! (server/README.md). It costs both cores at 100 % while the server runs.
+  bool keep_cpus_awake = false;
   std::size_t command_queue = 4096;
   std::size_t max_slots = 64;        //!< per worker (any worker may hold every experiment)
   int workers = 0;                   //!< worker threads; 0 = one per core
@@ -239,6 +245,8 @@ class RtLoop {
   //! True if every worker runs under SCHED_FIFO; if mlockall succeeded.
   bool sched_fifo_granted() const;
   bool memory_locked() const;
+  //! Cores held awake by a spinning SCHED_IDLE thread (RtOptions::keep_cpus_awake).
+  int cpus_kept_awake() const { return awake_count_.load(); }
   const RtOptions& options() const { return options_; }
 
  private:
@@ -250,11 +258,15 @@ class RtLoop {
     std::vector<Command> waiting;     //!< commands for the slot meanwhile, in order
   };
   void FlushMoveFromNonRT(Slot* slot, Move& m);
+  void StartWakers();
 
   RtOptions options_;
   std::vector<std::unique_ptr<RtWorker>> workers_;
   std::unordered_map<Slot*, Move> moves_;  //!< control-side
   bool mlock_ok_ = false;
+  std::vector<std::thread> wakers_;  //!< keep_cpus_awake: one per core
+  std::atomic<bool> wakers_stop_{false};
+  std::atomic<int> awake_count_{0};
 };
 
 }  // namespace haptics::server

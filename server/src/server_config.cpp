@@ -71,6 +71,7 @@ ServerConfig LoadServerConfig(const json& j) {
     rt.Bool("sched_fifo", R.sched_fifo);
     rt.Integer("priority", R.priority, 1, 99);
     rt.Bool("lock_memory", R.lock_memory);
+    rt.Bool("keep_cpus_awake", R.keep_cpus_awake);
     rt.Integer("ring_records", R.ring_records, 64, 1 << 24);
     rt.Integer("command_queue", R.command_queue, 16, 1 << 20);
     rt.Number("tick_budget", R.tick_budget, 0.05, 0.95);

@@ -39,6 +39,7 @@ struct RealtimeSettings {
   bool sched_fifo = true;
   int priority = 80;
   bool lock_memory = true;
+  bool keep_cpus_awake = false;  //!< spin a SCHED_IDLE thread per core (RtOptions::keep_cpus_awake)
   int ring_records = 8192;     //!< telemetry ring per experiment [records]
   int command_queue = 4096;    //!< command queue [commands]
   double tick_budget = 0.8;    //!< share of each tick that stepping may use, per worker [-]

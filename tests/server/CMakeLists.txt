@@ -7,7 +7,7 @@ target_compile_options(server_tests PRIVATE ${HAPTICS_WARNINGS})
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-foreach(t api stream slow traversal sigterm)
+foreach(t api stream slow traversal sigterm awake)
   add_test(NAME server_${t}
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_test.py $<TARGET_FILE:haptic-server> ${t})
   set_tests_properties(server_${t} PROPERTIES TIMEOUT 180 LABELS server)

@@ -623,8 +623,57 @@ def test_sigterm(binary):
     assert not os.path.exists(path + ".tmp")
 
 
+def awake_threads(pid):
+    """(policy, allowed cores) of each haptics-awake thread of the process."""
+    found = []
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            stat = open(f"/proc/{pid}/task/{tid}/stat").read()
+            status = open(f"/proc/{pid}/task/{tid}/status").read()
+        except OSError:
+            continue
+        if stat[stat.index("(") + 1:stat.rindex(")")].startswith("haptics-awake"):
+            policy = int(stat[stat.rindex(")") + 2:].split()[38])  # field 41 of stat: policy
+            found.append((policy, re.search(r"^Cpus_allowed_list:\s*(\S+)", status, re.M).group(1)))
+    return sorted(found, key=lambda f: f[1])
+
+
+def test_awake(binary):
+    # realtime.keep_cpus_awake: one thread per core, pinned to it, at SCHED_IDLE (policy 5),
+    # so that it runs only when nothing else wants the core; reported by /api/v1/health;
+    # none by default. The loop keeps its time beside them.
+    s = Server(binary, realtime=True)
+    try:
+        assert s.json("GET", "/api/v1/health")["realtime"]["cpus_kept_awake"] == 0
+        assert awake_threads(s.proc.pid) == []
+    finally:
+        s.stop()
+    s = Server(binary, realtime=True, config={"realtime": {"keep_cpus_awake": True}})
+    try:
+        cores = os.cpu_count()  # the server's std::thread::hardware_concurrency()
+        health = s.json("GET", "/api/v1/health")
+        threads = awake_threads(s.proc.pid)
+        windows = loop_windows(s, "default", count=3)
+        log(f"awake: {health['realtime']['cpus_kept_awake']} cores kept awake, threads {threads}, "
+            f"default per 1 s window {windows}")
+        assert health["realtime"]["cpus_kept_awake"] == cores, health
+        assert threads == [(5, str(core)) for core in range(cores)], threads
+        assert median_skipped_share(windows) <= 0.001 and all(steps > 9000 for steps, _ in windows), windows
+    finally:
+        s.stop()
+    # A value of the wrong type is refused, naming the field.
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "server.json")
+        with open(path, "w") as f:
+            json.dump({"realtime": {"keep_cpus_awake": 1}}, f)
+        r = subprocess.run([binary, "--config", path, "--port", "0", "--no-realtime"], capture_output=True,
+                           text=True, timeout=20)
+    log(f"awake: bad value -> exit {r.returncode}: {r.stderr.strip().splitlines()[-1] if r.stderr else ''}")
+    assert r.returncode != 0 and "realtime.keep_cpus_awake" in r.stderr, r.stderr
+
+
 if __name__ == "__main__":
     binary, test = sys.argv[1], sys.argv[2]
     {"api": test_api, "stream": test_stream, "slow": test_slow, "traversal": test_traversal,
-     "sigterm": test_sigterm}[test](binary)
+     "sigterm": test_sigterm, "awake": test_awake}[test](binary)
     log(f"{test}: OK")
