@@ -253,7 +253,8 @@ def median_skipped_share(windows):
     hold the loop: a loop it held would skip in every window. A shared host can take the CPU
     away once for tens of milliseconds (seen in CI: two stalls, 517 steps in 6 s), which
     catch-up skips by design beyond its bound and counts; one such window is not the claim."""
-    shares = sorted(skipped / (steps + skipped) for steps, skipped in windows)
+    # A window in which the loop counted nothing at all (held throughout) counts as all skipped.
+    shares = sorted(skipped / (steps + skipped) if steps + skipped else 1.0 for steps, skipped in windows)
     mid = len(shares) // 2
     return shares[mid] if len(shares) % 2 else (shares[mid - 1] + shares[mid]) / 2
 
