@@ -84,6 +84,9 @@ void App::Start() {
   if (config_.realtime.sched_fifo && !rt_->sched_fifo_granted()) {
     spdlog::warn("real-time thread: SCHED_FIFO refused (needs CAP_SYS_NICE or rtprio limit); running with normal priority");
   }
+  if (config_.realtime.keep_cpus_awake && rt_->cpus_kept_awake() == 0) {
+    spdlog::warn("real-time thread: keep_cpus_awake refused (pinning or SCHED_IDLE failed); cores may halt between ticks");
+  }
   if (config_.realtime.lock_memory && !rt_->memory_locked()) {
     spdlog::warn("real-time thread: mlockall refused or skipped (RLIMIT_MEMLOCK too small); memory may page");
   }

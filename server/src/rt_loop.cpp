@@ -317,32 +317,40 @@ void RtLoop::Start() {
 void RtLoop::StartWakers() {
   // A SCHED_IDLE thread runs only when no other thread wants its core, and gives the
   // core up at once, so it costs the others nothing but keeps the core from halting.
+  // Pinned and demoted from here, through its handle, so that the count is known when
+  // Start returns; all cores or none, since a spinner left at normal priority would take
+  // its core from the server's own threads.
   const int cores = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   wakers_stop_.store(false);
-  for (int core = 0; core < cores; ++core) {
-    wakers_.emplace_back([this, core] {
-      cpu_set_t set;
-      CPU_ZERO(&set);
-      CPU_SET(core, &set);
-      sched_param sp{};
-      const bool ok = pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0 &&
-                      pthread_setschedparam(pthread_self(), SCHED_IDLE, &sp) == 0;
-      char name[16];
-      std::snprintf(name, sizeof name, "haptics-awake%d", core);
-      pthread_setname_np(pthread_self(), name);
-      if (!ok) return;
-      awake_count_.fetch_add(1);
+  bool ok = true;
+  for (int core = 0; core < cores && ok; ++core) {
+    std::thread& t = wakers_.emplace_back([this] {
       while (!wakers_stop_.load(std::memory_order_relaxed)) __builtin_ia32_pause();
-      awake_count_.fetch_sub(1);
     });
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(core, &set);
+    const sched_param sp{};
+    char name[16];
+    std::snprintf(name, sizeof name, "haptics-awake%u", static_cast<unsigned>(core) % 100U);  // names: 15 characters
+    pthread_setname_np(t.native_handle(), name);
+    ok = pthread_setaffinity_np(t.native_handle(), sizeof set, &set) == 0 &&
+         pthread_setschedparam(t.native_handle(), SCHED_IDLE, &sp) == 0;
   }
+  if (!ok) StopWakers();
+  awake_count_.store(static_cast<int>(wakers_.size()));
+}
+
+void RtLoop::StopWakers() {
+  wakers_stop_.store(true);
+  for (auto& t : wakers_) t.join();
+  wakers_.clear();
+  awake_count_.store(0);
 }
 
 void RtLoop::Stop() {
   for (auto& w : workers_) w->Stop();
-  wakers_stop_.store(true);
-  for (auto& t : wakers_) t.join();
-  wakers_.clear();
+  StopWakers();
 }
 
 bool RtLoop::PushFromNonRT(const Command& c) {

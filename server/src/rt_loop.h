@@ -159,8 +159,8 @@ struct RtOptions {
   //! One thread per core at SCHED_IDLE that spins while nothing else wants the core, so
   //! that the core never halts between ticks. On a virtual machine a halted vCPU goes
   //! back to the host, which may hand it back tens of milliseconds late: measured here,
-  //! 28 of 50 load-bench runs at N = 256 met the target without, 12 of 12 with
-  //! (server/README.md). It costs both cores at 100 % while the server runs.
+  //! alternated, the load bench at N = 256 met its target in 9 of 12 runs with it and 4
+  //! of 12 without (server/README.md). It costs every core at 100 % while the server runs.
   bool keep_cpus_awake = false;
   std::size_t command_queue = 4096;
   std::size_t max_slots = 64;        //!< per worker (any worker may hold every experiment)
@@ -259,6 +259,7 @@ class RtLoop {
   };
   void FlushMoveFromNonRT(Slot* slot, Move& m);
   void StartWakers();
+  void StopWakers();
 
   RtOptions options_;
   std::vector<std::unique_ptr<RtWorker>> workers_;
