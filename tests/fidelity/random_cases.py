@@ -104,11 +104,13 @@ def main():
                 continue
             wrong = max(w["wrong_share"] for w, _ in results)
             coverage = min(w["coverage"] for w, _ in results)
-            p90 = max((w["k_err_p90"] or 0.0) for w, _ in results)
+            # No sample identified in a run: that run has no error percentile (not a 0).
+            p90s = [w["k_err_p90"] for w, _ in results if w["k_err_p90"] is not None]
+            p90 = f"{100 * max(p90s):6.1f} %" if p90s else "   n/a  "
             flag = wrong > 0.01
             flagged += flag
             held += not flag
-            print(f"{i:3d} coverage {100 * coverage:5.1f} %  p90 {100 * p90:6.1f} %  wrong {100 * wrong:5.2f} %"
+            print(f"{i:3d} coverage {100 * coverage:5.1f} %  p90 {p90}  wrong {100 * wrong:5.2f} %"
                   f"{'  WRONG > 1 %' if flag else ''}  {label}")
     print(f"{a.cases} cases (seed {a.seed}, run seeds 1-3, {a.duration:g} s): wrong share above 1 % in {flagged}, "
           f"at most 1 % in {held}, not scored (unstable) {unstable}")

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 SCRIPT = Path(__file__).with_name("random_cases.py")
-LINE = re.compile(r"^\s*(\d+) coverage\s+([0-9.]+) %  p90\s+([0-9.]+) %  wrong\s+([0-9.]+) %(  WRONG > 1 %)?  "
+LINE = re.compile(r"^\s*(\d+) coverage\s+([0-9.]+) %  p90\s+([0-9.]+ %|n/a  )  wrong\s+([0-9.]+) %(  WRONG > 1 %)?  "
                   r"(\{.*\}) \| (\{.*\}) \| mass ([0-9.]+)$")
 
 
