@@ -213,6 +213,29 @@ TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
   }
 }
 
+// A heavily damped soft material (Kelvin-Voigt 1 kN/m, 100 N·s/m, the paper's input):
+// b·ẋ carries the 1 N that latches the unit at a tenth of a millimetre, the 13 N press
+// then goes 12 mm deep, out of the neurons' range, and the material never releases, so
+// every later onset lies about a millimetre deeper than the first. The range guard's
+// restart at the next press fits the unit to that depth; when the moved-surface restart
+// preempted it, the unit re-latched too small at every press and nothing was identified
+// in 10 s (coverage 0 on every seed). Measured: p90 5.2-15.2 %, coverage 71-79 %, wrong
+// at most 2.0 % (seeds 1-10); bounded at 20 %, 60 % and 3 %.
+TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
+  const nlohmann::json damped = {{"type", "kelvin_voigt"}, {"k", 1000.0}, {"b", 100.0}, {"surface", 0.001}};
+  for (int seed = 1; seed <= 10; ++seed) {
+    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", damped}}));
+    std::vector<TelemetryRecord> records;
+    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
+    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
+    std::printf("seed %d: p90 %.1f %%, coverage %.1f %%, wrong %.2f %%\n", seed, 100.0 * s.k.smnn.k_err_p90,
+                100.0 * s.k.smnn.coverage, 100.0 * s.k.smnn.wrong_share);
+    EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
+    EXPECT_GE(s.k.smnn.coverage, 0.60) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.03) << "seed " << seed;
+  }
+}
+
 // A fast press (the gel at 20 rad/s): on the release the map lets its velocity term
 // carry more than all of the force, and its slope there is half the gel's; the
 // elastic-force condition of Smnn::Identify withholds those claims. Seeds 1-10: wrong

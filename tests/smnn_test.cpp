@@ -588,6 +588,40 @@ TEST(SmnnIdentifying, PenetrationBeyondTheRangeRestartsAtTheNextOnset) {
   EXPECT_DOUBLE_EQ(s.scale, 2.0 * (deep - origin) / range);
 }
 
+// An onset far from the origin while the range guard waits (a heavily damped soft
+// material: b·ẋ carries the 1 N that latched the unit at a fraction of the depth the press
+// then reaches, and the material does not release between presses, so the next onset lies
+// deeper than the first): the range guard's restart, not the moved-surface one. The
+// moved-surface restart forgot the depth and re-latched the unit at the next 1 N, again
+// too small, and so on for every press (kv k = 1e3, b = 100: nothing identified in 10 s).
+// A surface that did move is caught at the press after, by the moved-surface test.
+TEST(SmnnIdentifying, PenetrationBeyondTheRangeOutranksAMovedSurfaceAtTheNextOnset) {
+  const Smnn net(IdentifyingSmnnParams());
+  const SmnnParams& p = net.params();
+  const double range = p.input.range_max;
+  ASSERT_GT(p.input.onset_tolerance, 0.0);
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  const double origin = s.origin, scale = s.scale;
+  for (int i = 0; i < 50; ++i) net.Learn(s, net.Evaluate(s, origin + 0.5 * scale, 0.01), 3.0);
+  const double deep = origin + 1.5 * range * scale;
+  net.Learn(s, net.Evaluate(s, deep, 0.01), 8.0);
+  net.Learn(s, net.Evaluate(s, deep, -0.01), 0.0);  // released, still deep in the material
+  const double far = origin + 2.0 * p.input.onset_tolerance * scale;
+  ASSERT_GT(far - origin, p.input.onset_tolerance * scale);
+  net.Learn(s, net.Evaluate(s, far, 0.01), 2.0 * p.input.origin_force);  // onset
+  EXPECT_EQ(s.restarts, 1);
+  EXPECT_EQ(s.origin, origin);
+  EXPECT_TRUE(s.origin_latched && s.scale_latched);
+  EXPECT_DOUBLE_EQ(s.scale, 2.0 * (deep - origin) / range);
+  // Without a press beyond the range the same onset is a moved surface: all latches go.
+  SmnnState moved = Latched(net, 1e-3, 2e-4);
+  for (int i = 0; i < 50; ++i) net.Learn(moved, net.Evaluate(moved, origin + 0.5 * scale, 0.01), 3.0);
+  net.Learn(moved, net.Evaluate(moved, origin - 1e-5, -0.01), 0.0);
+  net.Learn(moved, net.Evaluate(moved, far, 0.01), 2.0 * p.input.origin_force);
+  EXPECT_EQ(moved.restarts, 1);
+  EXPECT_FALSE(moved.scale_latched);
+}
+
 // Without origin latching (origin_force 0: x is measured from position_offset) the range
 // guard works the same: the next press, rising again in the shallowest part, restarts.
 TEST(SmnnIdentifying, PenetrationBeyondTheRangeRestartsWithoutOriginLatching) {

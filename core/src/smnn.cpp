@@ -251,7 +251,12 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
   s.contact = contact;
   if (in.origin_force > 0.0 && std::isfinite(e.x)) {
     // A contact that begins far from the latched origin: the surface moved, start over.
-    if (onset && s.origin_latched && s.scale_latched && in.onset_tolerance > 0.0 &&
+    // Not while the range guard waits (below): its restart keeps the depth the last press
+    // reached, and this one would re-latch the unit at the next scale_force, which on a
+    // heavily damped material (b·ẋ ≫ k·p at the onset, every onset deeper than the first
+    // because it never releases) is again far too small, at every press. A surface that
+    // did move is caught at the press after.
+    if (onset && s.origin_latched && s.scale_latched && s.range_exceeded <= 0.0 && in.onset_tolerance > 0.0 &&
         std::abs(e.x - s.origin) > in.onset_tolerance * s.scale) {
       Restart(s);
     }

@@ -127,7 +127,9 @@
 // where the network restarts with the unit re-latched so that the deepest penetration
 // is range_max/2 units. Restarting at once, at the deepest point, left a fresh network
 // to extrapolate the whole release from a few samples near the top, and on a softening
-// material it diverged on 4 of 10 seeds. A force above scale_force at or before the
+// material it diverged on 4 of 10 seeds. That restart outranks the moved-surface one
+// when the next press's onset is also far from the origin (a heavily damped material
+// that never releases between presses). A force above scale_force at or before the
 // origin means the origin latched too deep (the force observer lags a fast impact:
 // after a change of material the slave bounces off steel at 0.2 m/s and the origin
 // landed 31 µm in, a third of steel's whole range; every later press then sat below
