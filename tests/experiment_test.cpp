@@ -236,6 +236,31 @@ TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
   }
 }
 
+// The sponge at 1 rad/s: the slave meets the surface with some speed and bounces, its
+// force falling back from 0.5 N with the slave moving out, which reads as a light touch
+// turning back and latches a 0.1 mm unit; the press then goes on to 1.6 mm, 16 units. With
+// that unit kept, the whole first press (6 s) was out of range and unlearned (coverage
+// 29.4 % on the worst seed); re-latched the regular way once the force passes scale_force
+// out of range, it is learned from 0.6 s. Measured: coverage 84.4-91.3 %, p90 5.5-14.9 %,
+// wrong at most 1.97 % (seed 5: the shallowest 0.16 mm of the first release, 1.25-1.30 ×
+// k_true); bounded at 75 %, 20 % and 3 %.
+TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
+  const nlohmann::json sponge = {{"type", "preset"}, {"name", "sponge"}, {"surface", 0.001}};
+  const nlohmann::json slow = {{"type", "sinusoid"}, {"amplitude", 6.5}, {"omega", 1.0},
+                               {"phase", -std::numbers::pi / 2.0}, {"offset", 6.5}};
+  for (int seed = 1; seed <= 10; ++seed) {
+    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", sponge}, {"operator", {{"profile", slow}}}}));
+    std::vector<TelemetryRecord> records;
+    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
+    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
+    std::printf("seed %d: p90 %.1f %%, coverage %.1f %%, wrong %.2f %%\n", seed, 100.0 * s.k.smnn.k_err_p90,
+                100.0 * s.k.smnn.coverage, 100.0 * s.k.smnn.wrong_share);
+    EXPECT_GE(s.k.smnn.coverage, 0.75) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.03) << "seed " << seed;
+  }
+}
+
 // A fast press (the gel at 20 rad/s): on the release the map lets its velocity term
 // carry more than all of the force, and its slope there is half the gel's; the
 // elastic-force condition of Smnn::Identify withholds those claims. Seeds 1-10: wrong

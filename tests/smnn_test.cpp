@@ -622,6 +622,54 @@ TEST(SmnnIdentifying, PenetrationBeyondTheRangeOutranksAMovedSurfaceAtTheNextOns
   EXPECT_FALSE(moved.scale_latched);
 }
 
+// A first press that turns back below scale_force (its force down from its peak, the slave
+// moving out) latches the unit from its depth, × peak_scale_factor: a light touch is
+// learned too. That unit is provisional. A later press that leaves its range with the
+// force above scale_force re-latches it the regular way, scale_factor × that penetration,
+// and restarts, the origin kept: the turn may have been the bounce of a first impact with
+// the press still to come (the sponge at 1 rad/s). A press that stays in range keeps it.
+TEST(SmnnIdentifying, ALightTouchLatchesAProvisionalUnit) {
+  const Smnn net(IdentifyingSmnnParams());
+  const InputScaling& in = net.params().input;
+  ASSERT_GT(in.peak_scale_factor, 0.0);
+  ASSERT_GT(in.range_max, 0.0);
+  SmnnState s = net.Initial(7);
+  const double origin = 1e-3, touch = 2e-4;
+  net.Learn(s, net.Evaluate(s, origin - 1e-4, 0.0), 0.0);                    // free space
+  net.Learn(s, net.Evaluate(s, origin, 0.01), 2.0 * in.origin_force);       // onset: the origin
+  net.Learn(s, net.Evaluate(s, origin + touch, 0.01), 0.5 * in.scale_force);  // pressing
+  ASSERT_TRUE(s.origin_latched);
+  ASSERT_FALSE(s.scale_latched);
+  net.Learn(s, net.Evaluate(s, origin + touch, -0.01), 0.45 * in.scale_force);  // turned back
+  ASSERT_TRUE(s.scale_latched);
+  const double unit = s.scale;
+  EXPECT_DOUBLE_EQ(unit, in.peak_scale_factor * touch);
+  const SmnnState touched = s;
+
+  // In range, above scale_force: the unit stays.
+  net.Learn(s, net.Evaluate(s, origin + 0.9 * in.range_max * unit, 0.01), 2.0 * in.scale_force);
+  EXPECT_EQ(s.restarts, touched.restarts);
+  EXPECT_EQ(s.scale, unit);
+
+  // Out of range below scale_force: learning waits; above it, the regular unit.
+  s = touched;
+  net.Learn(s, net.Evaluate(s, origin + 1.5 * in.range_max * unit, 0.01), 0.8 * in.scale_force);
+  EXPECT_EQ(s.restarts, touched.restarts);
+  EXPECT_GT(s.range_exceeded, 0.0);
+  const double pressed = 2.0 * in.range_max * unit;
+  net.Learn(s, net.Evaluate(s, origin + pressed, 0.01), 1.2 * in.scale_force);
+  EXPECT_EQ(s.restarts, touched.restarts + 1);
+  EXPECT_EQ(s.origin, origin);
+  EXPECT_TRUE(s.origin_latched && s.scale_latched);
+  EXPECT_NEAR(s.scale, in.scale_factor * pressed, 1e-15);
+  EXPECT_EQ(s.range_exceeded, 0.0);
+  // The regular unit is final: a press beyond its range waits for the next press.
+  const SmnnState regular = s;
+  net.Learn(s, net.Evaluate(s, origin + 1.5 * in.range_max * regular.scale, 0.01), 5.0 * in.scale_force);
+  EXPECT_EQ(s.restarts, regular.restarts);
+  EXPECT_GT(s.range_exceeded, 0.0);
+}
+
 // Without origin latching (origin_force 0: x is measured from position_offset) the range
 // guard works the same: the next press, rising again in the shallowest part, restarts.
 TEST(SmnnIdentifying, PenetrationBeyondTheRangeRestartsWithoutOriginLatching) {

@@ -282,6 +282,22 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
       s.scale = 2.0 * deepest / in.range_max;
       s.scale_latched = true;
     }
+    if (s.scale_latched && s.unit_from_turn && target > in.scale_force && extent > 0.0 && std::isfinite(extent) &&
+        in.range_max > 0.0 && (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
+      // A unit from a light touch is provisional: the first force to reach scale_force
+      // re-latches it the regular way and the network starts over. The turn may have been
+      // the bounce of an impact at first contact, with the press going on (sponge at
+      // 1 rad/s: a 0.1 mm unit from a 0.5 N bounce, then a 1.6 mm press, 16 units, out of
+      // range and unlearned for the 6 s of its first press).
+      const double origin = s.origin;
+      const bool origin_latched = s.origin_latched;
+      Restart(s);
+      s.origin = origin;
+      s.origin_latched = origin_latched;
+      s.scale = in.scale_factor * extent;
+      s.scale_latched = true;
+      return true;
+    }
     if (s.scale_latched && in.range_max > 0.0 && std::isfinite(extent) &&
         (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
       // Out of the neurons' range: no learning until the next press, which restarts
@@ -308,6 +324,7 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
       if ((reached || turned) && extent > 0.0 && std::isfinite(extent)) {
         s.scale = (reached ? in.scale_factor : in.peak_scale_factor) * extent;
         s.scale_latched = true;
+        s.unit_from_turn = !reached;
       }
       return true;
     }

@@ -118,7 +118,10 @@
 // `input.onset_tolerance`·scale from the origin means the surface moved: the network
 // restarts from its initial weights. A first press that turns back before its force
 // reaches scale_force latches the unit from its deepest penetration instead
-// (`input.peak_scale_factor`), so a light touch is learned too. A penetration beyond
+// (`input.peak_scale_factor`), so a light touch is learned too. That unit is provisional:
+// a later press that leaves its range with the force above scale_force re-latches the
+// unit the regular way and restarts (the turn may have been the bounce of a first
+// impact, the press still to come). A penetration beyond
 // `input.range_max` units (a press much deeper than the one that latched the unit, or
 // a damped approach that reached scale_force early) leaves the range the hidden
 // neurons cover (with W1 in [−1, 1] they saturate a few units out, and ∂NNF/∂x → 0):
@@ -255,6 +258,7 @@ struct SmnnState {
   double target = 0.0;        //!< F̂s of the last Learn [N]
   bool identified = false;    //!< some stiffness identified since the last (re)start
   double range_exceeded = 0.0;  //!< > 0: deepest extent of a press beyond range_max units; restart at the next press [m]
+  bool unit_from_turn = false;  //!< the unit latched from a light touch (peak_scale_factor), not at scale_force
 };
 
 //! The published stiffness: (30) when identified, else the last identified value.
