@@ -160,7 +160,8 @@ struct RtOptions {
   //! that the core never halts between ticks. On a virtual machine a halted vCPU goes
   //! back to the host, which may hand it back tens of milliseconds late: measured here,
   //! alternated, the load bench at N = 256 met its target in 9 of 12 runs with it and 4
-  //! of 12 without (server/README.md). It costs every core at 100 % while the server runs.
+  //! of 12 without, but on another day 0 of 4 with it and 2 of 5 without
+  //! (server/README.md). It costs every core at 100 % while the server runs.
   bool keep_cpus_awake = false;
   std::size_t command_queue = 4096;
   std::size_t max_slots = 64;        //!< per worker (any worker may hold every experiment)
