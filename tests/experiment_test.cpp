@@ -23,6 +23,24 @@ namespace {
 
 ExperimentConfig Defaults() { return LoadExperimentConfig(nlohmann::json::object()); }
 
+// 10 s of the default experiment with `overrides` at `seed`, scored pointwise (score.h);
+// prints the SMNN's figures. Returns them and the network's restart count.
+struct ScoredRun {
+  RunScore score;
+  long long restarts = 0;
+};
+ScoredRun RunAndScore(nlohmann::json overrides, int seed) {
+  overrides["seed"] = seed;
+  Experiment e(LoadExperimentConfig(overrides));
+  std::vector<TelemetryRecord> records;
+  records.reserve(100000);
+  for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
+  const RunScore s = ScoreRun(records, {}, ScoreOptions{});
+  std::printf("seed %d: p90 %.1f %%, coverage %.1f %%, wrong %.2f %%\n", seed, 100.0 * s.k.smnn.k_err_p90,
+              100.0 * s.k.smnn.coverage, 100.0 * s.k.smnn.wrong_share);
+  return {s, e.state().smnn.restarts};
+}
+
 // After a change of environment: the next contact (the first p > 0 after a sample out
 // of contact; 0 if none) and the first identified sample from it (records.size() if none).
 struct Reidentification {
@@ -202,11 +220,9 @@ TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
                                     {"damping", 10.0},
                                     {"surface", 0.001}};
   for (int seed = 1; seed <= 10; ++seed) {
-    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", softening}}));
-    std::vector<TelemetryRecord> records;
-    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
-    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
-    EXPECT_GE(e.state().smnn.restarts, 1) << "seed " << seed;  // the unit did re-latch
+    const ScoredRun run = RunAndScore({{"environment", softening}}, seed);
+    const RunScore& s = run.score;
+    EXPECT_GE(run.restarts, 1) << "seed " << seed;  // the unit did re-latch
     EXPECT_LE(s.k.smnn.k_err_p90, 0.15) << "seed " << seed;
     EXPECT_GE(s.k.smnn.coverage, 0.70) << "seed " << seed;
     EXPECT_LE(s.k.smnn.wrong_share, 0.01) << "seed " << seed;
@@ -224,12 +240,7 @@ TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
 TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
   const nlohmann::json damped = {{"type", "kelvin_voigt"}, {"k", 1000.0}, {"b", 100.0}, {"surface", 0.001}};
   for (int seed = 1; seed <= 10; ++seed) {
-    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", damped}}));
-    std::vector<TelemetryRecord> records;
-    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
-    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
-    std::printf("seed %d: p90 %.1f %%, coverage %.1f %%, wrong %.2f %%\n", seed, 100.0 * s.k.smnn.k_err_p90,
-                100.0 * s.k.smnn.coverage, 100.0 * s.k.smnn.wrong_share);
+    const RunScore s = RunAndScore({{"environment", damped}}, seed).score;
     EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
     EXPECT_GE(s.k.smnn.coverage, 0.60) << "seed " << seed;
     EXPECT_LE(s.k.smnn.wrong_share, 0.03) << "seed " << seed;
@@ -249,12 +260,7 @@ TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
   const nlohmann::json slow = {{"type", "sinusoid"}, {"amplitude", 6.5}, {"omega", 1.0},
                                {"phase", -std::numbers::pi / 2.0}, {"offset", 6.5}};
   for (int seed = 1; seed <= 10; ++seed) {
-    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", sponge}, {"operator", {{"profile", slow}}}}));
-    std::vector<TelemetryRecord> records;
-    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
-    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
-    std::printf("seed %d: p90 %.1f %%, coverage %.1f %%, wrong %.2f %%\n", seed, 100.0 * s.k.smnn.k_err_p90,
-                100.0 * s.k.smnn.coverage, 100.0 * s.k.smnn.wrong_share);
+    const RunScore s = RunAndScore({{"environment", sponge}, {"operator", {{"profile", slow}}}}, seed).score;
     EXPECT_GE(s.k.smnn.coverage, 0.75) << "seed " << seed;
     EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
     EXPECT_LE(s.k.smnn.wrong_share, 0.03) << "seed " << seed;
@@ -271,12 +277,7 @@ TEST(Experiment, AFastReleaseIsNotClaimedWhereTheMapsElasticForcePulls) {
   const nlohmann::json fast = {{"type", "sinusoid"}, {"amplitude", 6.5}, {"omega", 20.0},
                                {"phase", -std::numbers::pi / 2.0}, {"offset", 6.5}};
   for (int seed = 1; seed <= 10; ++seed) {
-    Experiment e(LoadExperimentConfig({{"seed", seed}, {"environment", gel}, {"operator", {{"profile", fast}}}}));
-    std::vector<TelemetryRecord> records;
-    for (int i = 0; i < 100000; ++i) records.push_back(e.Step());
-    const RunScore s = ScoreRun(records, {}, ScoreOptions{});
-    std::printf("seed %d: p90 %.1f %%, coverage %.1f %%, wrong %.2f %%\n", seed, 100.0 * s.k.smnn.k_err_p90,
-                100.0 * s.k.smnn.coverage, 100.0 * s.k.smnn.wrong_share);
+    const RunScore s = RunAndScore({{"environment", gel}, {"operator", {{"profile", fast}}}}, seed).score;
     EXPECT_LE(s.k.smnn.wrong_share, 0.025) << "seed " << seed;
     EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
   }
