@@ -284,11 +284,12 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
     }
     if (s.scale_latched && s.unit_from_turn && target > in.scale_force && extent > 0.0 && std::isfinite(extent) &&
         in.range_max > 0.0 && (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
-      // A unit from a light touch is provisional: the first force to reach scale_force
-      // re-latches it the regular way and the network starts over. The turn may have been
-      // the bounce of an impact at first contact, with the press going on (sponge at
-      // 1 rad/s: a 0.1 mm unit from a 0.5 N bounce, then a 1.6 mm press, 16 units, out of
-      // range and unlearned for the 6 s of its first press).
+      // A unit from a light touch is provisional: a press that leaves its range with the
+      // force above scale_force re-latches it the regular way (scale_factor × the
+      // penetration here) and the network starts over, the origin kept. The turn may
+      // have been the bounce of an impact at first contact, with the press going on
+      // (sponge at 1 rad/s: a 0.1 mm unit from a 0.5 N bounce, then a 1.6 mm press, 16
+      // units, out of range and unlearned for the 6 s of its first press).
       const double origin = s.origin;
       const bool origin_latched = s.origin_latched;
       Restart(s);
