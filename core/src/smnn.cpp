@@ -244,6 +244,16 @@ void Smnn::Restart(SmnnState& s) const {
   s = fresh;
 }
 
+void Smnn::RestartWithUnit(SmnnState& s, double scale) const {
+  const double origin = s.origin;
+  const bool origin_latched = s.origin_latched;
+  Restart(s);
+  s.origin = origin;
+  s.origin_latched = origin_latched;
+  s.scale = scale;
+  s.scale_latched = true;
+}
+
 bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
   const InputScaling& in = p_.input;
   const bool contact = in.origin_force > 0.0 && target > in.origin_force;
@@ -274,33 +284,21 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
       // The last press left the neurons' range (below) and the next one begins (its
       // onset, or the penetration rising again within 1/range_max of that press's
       // deepest): start it afresh with a unit that puts that depth range_max/2 units in.
-      const double origin = s.origin, deepest = s.range_exceeded;
-      const bool origin_latched = s.origin_latched;
-      Restart(s);
-      s.origin = origin;
-      s.origin_latched = origin_latched;
-      s.scale = 2.0 * deepest / in.range_max;
-      s.scale_latched = true;
+      RestartWithUnit(s, 2.0 * s.range_exceeded / in.range_max);
     }
-    if (s.scale_latched && s.unit_from_turn && target > in.scale_force && extent > 0.0 && std::isfinite(extent) &&
-        in.range_max > 0.0 && (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
+    const bool out_of_range = s.scale_latched && in.range_max > 0.0 && std::isfinite(extent) &&
+                              (s.range_exceeded > 0.0 || extent > in.range_max * s.scale);
+    if (out_of_range && s.unit_from_turn && target > in.scale_force && extent > 0.0) {
       // A unit from a light touch is provisional: a press that leaves its range with the
       // force above scale_force re-latches it the regular way (scale_factor × the
       // penetration here) and the network starts over, the origin kept. The turn may
       // have been the bounce of an impact at first contact, with the press going on
       // (sponge at 1 rad/s: a 0.1 mm unit from a 0.5 N bounce, then a 1.6 mm press, 16
       // units, out of range and unlearned for the 6 s of its first press).
-      const double origin = s.origin;
-      const bool origin_latched = s.origin_latched;
-      Restart(s);
-      s.origin = origin;
-      s.origin_latched = origin_latched;
-      s.scale = in.scale_factor * extent;
-      s.scale_latched = true;
+      RestartWithUnit(s, in.scale_factor * extent);
       return true;
     }
-    if (s.scale_latched && in.range_max > 0.0 && std::isfinite(extent) &&
-        (s.range_exceeded > 0.0 || extent > in.range_max * s.scale)) {
+    if (out_of_range) {
       // Out of the neurons' range: no learning until the next press, which restarts
       // with a unit fitted to this one (above). Restarting here, at the deepest point,
       // left a fresh network to extrapolate the whole release from the few samples near

@@ -317,6 +317,8 @@ class Smnn {
   }
   //! Back to the initial weights and metric, latches cleared (keeps the counters).
   void Restart(SmnnState& s) const;
+  //! Restart, the origin kept and the unit latched at `scale` [m].
+  void RestartWithUnit(SmnnState& s, double scale) const;
   //! Latching of the contact-relative coordinates; true when this sample must not be learned.
   bool Latch(SmnnState& s, const SmnnEval& e, double target) const;
 
