@@ -229,21 +229,35 @@ TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
   }
 }
 
+// Steel on the paper's input: the network's smooth map cannot follow the stiffness jump
+// at 0.05 mm (62 → 120 kN/m) and is 25-50 % off on either side of it and at the onset;
+// the slope test withholds those claims (the data's own slope there is right). Measured
+// (seeds 1-10): wrong share at most 0.45 %, p90 at most 14.9 %, coverage at least
+// 61.2 % (without the slope test: 6.4 %, 20.8 %, 69.8 %); bounded at 1 %, 18 % and 55 %.
+TEST(Experiment, SteelsStiffnessJumpIsWithheldNotClaimedWrong) {
+  for (int seed = 1; seed <= 10; ++seed) {
+    const RunScore s = RunAndScore({{"environment", {{"name", "steel"}}}}, seed).score;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.01) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.k_err_p90, 0.18) << "seed " << seed;
+    EXPECT_GE(s.k.smnn.coverage, 0.55) << "seed " << seed;
+  }
+}
+
 // A heavily damped soft material (Kelvin-Voigt 1 kN/m, 100 N·s/m, the paper's input):
 // b·ẋ carries the 1 N that latches the unit at a tenth of a millimetre, the 13 N press
 // then goes 12 mm deep, out of the neurons' range, and the material never releases, so
 // every later onset lies about a millimetre deeper than the first. The range guard's
 // restart at the next press fits the unit to that depth; when the moved-surface restart
 // preempted it, the unit re-latched too small at every press and nothing was identified
-// in 10 s (coverage 0 on every seed). Measured: p90 5.2-15.2 %, coverage 71-79 %, wrong
-// at most 2.0 % (seeds 1-10); bounded at 20 %, 60 % and 3 %.
+// in 10 s (coverage 0 on every seed). Measured: p90 5.0-13.2 %, coverage 66-75 %, wrong
+// at most 0.91 % (seeds 1-10); bounded at 20 %, 60 % and 2 %.
 TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
   const nlohmann::json damped = {{"type", "kelvin_voigt"}, {"k", 1000.0}, {"b", 100.0}, {"surface", 0.001}};
   for (int seed = 1; seed <= 10; ++seed) {
     const RunScore s = RunAndScore({{"environment", damped}}, seed).score;
     EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
     EXPECT_GE(s.k.smnn.coverage, 0.60) << "seed " << seed;
-    EXPECT_LE(s.k.smnn.wrong_share, 0.03) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.02) << "seed " << seed;
   }
 }
 
@@ -252,9 +266,9 @@ TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
 // turning back and latches a 0.1 mm unit; the press then goes on to 1.6 mm, 16 units. With
 // that unit kept, the whole first press (6 s) was out of range and unlearned (coverage
 // 29.4 % on the worst seed); re-latched the regular way once the force passes scale_force
-// out of range, it is learned from 0.6 s. Measured: coverage 84.4-91.3 %, p90 5.5-14.9 %,
-// wrong at most 1.97 % (seed 5: the shallowest 0.16 mm of the first release, 1.25-1.30 ×
-// k_true); bounded at 75 %, 20 % and 3 %.
+// out of range, it is learned from 0.6 s. Measured: coverage 83.2-88.8 %, p90 5.3-12.7 %,
+// wrong 0.00 % (seed 5's 1.97 % before the slope test: the shallowest 0.16 mm of the first
+// release, 1.25-1.30 × k_true); bounded at 75 %, 20 % and 1 %.
 TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
   const nlohmann::json sponge = {{"type", "preset"}, {"name", "sponge"}, {"surface", 0.001}};
   const nlohmann::json slow = {{"type", "sinusoid"}, {"amplitude", 6.5}, {"omega", 1.0},
@@ -263,7 +277,7 @@ TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
     const RunScore s = RunAndScore({{"environment", sponge}, {"operator", {{"profile", slow}}}}, seed).score;
     EXPECT_GE(s.k.smnn.coverage, 0.75) << "seed " << seed;
     EXPECT_LE(s.k.smnn.k_err_p90, 0.20) << "seed " << seed;
-    EXPECT_LE(s.k.smnn.wrong_share, 0.03) << "seed " << seed;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.01) << "seed " << seed;
   }
 }
 
@@ -306,10 +320,12 @@ TEST(Experiment, SetEnvironmentChangesTheTruth) {
 // network, as PATCH and "Load as environment" do): the estimator re-identifies by
 // itself: k_ok comes back after the next contact, and each material's pointwise figures
 // over its segment stay within bounds set above the measured figures (k_ok back after
-// 0.10 / 0.41 / 0.21 / 0.60 s; wrong share 0.1 / 9.7 / 1.1 / 1.7 %; coverage 85 / 70 /
-// 91 / 70 % for gel / steel / sponge / network). The network misses the 0.5 s,
-// steel its 1 % wrong: the network smooths steel's stiffness jump at 0.05 mm and claims
-// it. (Before the origin check of a fast impact, steel's wrong share here was 46 %.)
+// 0.36 / 1.10 / 0.12 / 0.59 s; wrong share 0.00 / 0.28 / 0.00 / 0.00 %; coverage 89 / 62 /
+// 94 / 81 % for gel / steel / sponge / network). The network misses the 0.5 s,
+// steel its 0.5 s and coverage: the slope test withholds the map's first claims on
+// steel, wrong across its stiffness jump at 0.05 mm (without it: back after 0.42 s,
+// wrong share 5.5 %). (Before the origin check of a fast impact, steel's wrong share here
+// was 46 %.)
 TEST(Experiment, ReIdentifiesAfterEachEnvironmentChange) {
   // The memorized network: a gel-like map learned offline from synthetic samples.
   Dataset data;
@@ -349,9 +365,9 @@ TEST(Experiment, ReIdentifiesAfterEachEnvironmentChange) {
     std::printf("%-8s k_ok back %.3f s after the next contact; p50 %.1f%% p90 %.1f%% coverage %.1f%% wrong %.2f%%\n",
                 seg.name, t_ok - t_contact, 100 * s.k.smnn.k_err_p50, 100 * s.k.smnn.k_err_p90,
                 100 * s.k.smnn.coverage, 100 * s.k.smnn.wrong_share);
-    EXPECT_LE(t_ok - t_contact, 1.0) << seg.name;
+    EXPECT_LE(t_ok - t_contact, seg.env == segments[1].env ? 1.5 : 1.0) << seg.name;
     EXPECT_GE(s.k.smnn.coverage, 0.55) << seg.name;
-    EXPECT_LE(s.k.smnn.wrong_share, seg.env == segments[1].env ? 0.20 : 0.05) << seg.name;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.02) << seg.name;
   }
 }
 
@@ -386,8 +402,9 @@ TEST(Experiment, ReIdentifiesWhereverTheChangeFallsInTheCycle) {
 }
 
 // The same for the change from gel to steel, gel's segment lengthened by 0-1.3 s, steel
-// scored over the next 7 s. Measured: re-id 0.27-1.43 s, p90 19.7-27.7 %, coverage
-// 60.8-84.5 %, wrong 4.3-11.0 %; the bounds sit just outside those.
+// scored over the next 7 s. Measured: re-id 0.38-1.68 s, p90 11.1-13.1 %, coverage
+// 52.1-70.7 %, wrong 0.07-0.41 % (without the slope test: 0.27-1.43 s, 19.7-27.7 %,
+// 60.8-84.5 %, 4.3-11.0 %); the bounds sit just outside those.
 TEST(Experiment, ReIdentifiesSteelWhereverTheChangeFallsInTheCycle) {
   double worst = 0.0;
   for (int offset = 0; offset < 14; ++offset) {
@@ -407,11 +424,11 @@ TEST(Experiment, ReIdentifiesSteelWhereverTheChangeFallsInTheCycle) {
                 "wrong %.2f%%\n",
                 0.1 * offset, reid, 100 * s.k.smnn.k_err_p90, 100 * s.k.smnn.coverage, 100 * s.k.smnn.wrong_share);
     worst = std::max(worst, reid);
-    EXPECT_LE(s.k.smnn.k_err_p90, 0.30) << offset;
-    EXPECT_GE(s.k.smnn.coverage, 0.58) << offset;
-    EXPECT_LE(s.k.smnn.wrong_share, 0.12) << offset;
+    EXPECT_LE(s.k.smnn.k_err_p90, 0.16) << offset;
+    EXPECT_GE(s.k.smnn.coverage, 0.48) << offset;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.01) << offset;
   }
-  EXPECT_LE(worst, 1.5);
+  EXPECT_LE(worst, 2.0);
 }
 
 // With input.match_observer (the default) the SMNN's position input is the slave position

@@ -13,11 +13,12 @@ for gel, the dashboard's default experiment: the tenth minute's median |k/k_true
 within 5 %; for the sponge (nonlinear): the last minute's p90 at most half of RLS
 Kelvin-Voigt's. Steel misses the coverage part: the law settles on the network's
 least-squares compromise across the 0.05 mm jump; the test prints MISSED for it and
-holds the level it settles at: the last minute's p90 at most 22 %, wrong share at most
-9 %, coverage at least 85 %. Measured (README table): p90 first / last minute gel
-3.8 / 4.3 %, sponge 3.3 / 2.6 % (RLS 57.9 %), steel 17.6 / 13.6 %; wrong share gel and
-sponge 0 / 0 %, steel 2.82 / 2.86 %; coverage in the last minute gel 97 %, sponge 97 %,
-steel 86 %; gel's tenth-minute median 2.1 %.
+holds the level it settles at: the last minute's p90 at most 16 %, wrong share at most
+3 %, coverage at least 78 % (the slope test withholds the claims across the jump that
+the map gets wrong). Measured (README table): p90 first / last minute gel 3.8 / 4.4 %,
+sponge 3.3 / 2.6 % (RLS 57.9 %), steel 15.5 / 12.2 %; wrong share gel and sponge
+0 / 0 %, steel 0.20 / 1.04 %; coverage in the last minute gel 97 %, sponge 95 %, steel
+83 %; gel's tenth-minute median 2.1 %.
 """
 import json
 import subprocess
@@ -53,10 +54,10 @@ def main():
         if material == "steel":
             print(f"steel: issue target (last minute within 2 points of the first, wrong within 1 point, "
                   f"coverage >= 90 %) {'met' if held else 'MISSED'}")
-            if last["k_err_p90"] > 0.22 or last["wrong_share"] > 0.09 or last["coverage"] < 0.85:
+            if last["k_err_p90"] > 0.16 or last["wrong_share"] > 0.03 or last["coverage"] < 0.78:
                 failures.append(f"steel: the last minute (p90 {last['k_err_p90']:.3f}, wrong "
                                 f"{last['wrong_share']:.3f}, coverage {last['coverage']:.3f}) is worse than the level "
-                                "it settles at (p90 <= 0.22, wrong <= 0.09, coverage >= 0.85)")
+                                "it settles at (p90 <= 0.16, wrong <= 0.03, coverage >= 0.78)")
             continue
         if last["k_err_p90"] > first["k_err_p90"] + 0.02:
             failures.append(f"{material}: the last minute's p90 exceeds the first's by more than 2 points")

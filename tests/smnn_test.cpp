@@ -484,6 +484,76 @@ TEST(SmnnIdentifying, AStillContactIsNotIdentifiedAndHoldsItsValue) {
   EXPECT_EQ(k.k, moving.stiffness);
 }
 
+// The slope test: along a path at constant velocity, F̂s rising with the slope the map
+// has is identified; rising at 1.5 × that slope it is not (the map's slope is off by a
+// third of the data's), and k holds its last identified value; within the tolerance
+// (1.1 ×) it is; a still point (no spread in x) says nothing and does not veto; leaving
+// contact clears the path.
+TEST(SmnnIdentifying, TheDataSlopeAlongThePathVetoesAMapThatDisagrees) {
+  const Smnn net(IdentifyingSmnnParams());
+  const SmnnConfidence& c = net.params().confidence;
+  ASSERT_GT(c.slope_samples, 0.0);
+  const double T = 1e-4;
+  auto run = [&](double slope_ratio) {
+    SmnnState s = Latched(net, 1e-3, 2e-4);
+    s.activity = 0.0;
+    s.residual_var = 0.0;
+    s.residual = 0.0;
+    s.updates = 1;
+    s.target_peak = 10.0;
+    s.motion = 1.0;
+    const double x0 = s.origin + 0.5 * s.scale, v = 0.5 * s.scale;  // 0.5 units/s
+    const double k_map = net.Evaluate(s, x0, v).stiffness;
+    EXPECT_GT(k_map, 0.0);
+    StiffnessEstimate k;
+    for (int i = 0; i < 3 * static_cast<int>(c.slope_samples); ++i) {
+      const double x = x0 + v * T * i;
+      const SmnnEval e = net.Evaluate(s, x, v);
+      s.target = 5.0 + slope_ratio * k_map * (x - x0);
+      k = net.Identify(s, e, true);
+    }
+    const double k_data = s.path.xf / s.path.xx;
+    EXPECT_NEAR(k_data / k_map, slope_ratio, 1e-6);
+    return std::pair{k, s};
+  };
+  auto [agrees, s1] = run(1.0);
+  EXPECT_TRUE(agrees.ok);
+  auto [within, s2] = run(1.1);
+  EXPECT_TRUE(within.ok);
+  auto [disagrees, s3] = run(1.5);
+  EXPECT_FALSE(disagrees.ok);
+  EXPECT_EQ(disagrees.k, s3.k_held);
+  EXPECT_NE(disagrees.k, 0.0);  // held from the first samples, before the path was known
+  auto [low, s4] = run(0.6);
+  EXPECT_FALSE(low.ok);
+  // Noisy (±0.05 N about a slope 1.5 × the map's, far more than the path's rise over
+  // the window): the data's slope is not known to 10 %, and it does not veto.
+  {
+    SmnnState n = s1;
+    n.path = PathMoments{};
+    const double x0 = n.origin + 0.5 * n.scale, v = 0.5 * n.scale;
+    const double k_map = net.Evaluate(n, x0, v).stiffness;
+    StiffnessEstimate k;
+    for (int i = 0; i < 3 * static_cast<int>(c.slope_samples); ++i) {
+      const double x = x0 + v * T * i;
+      n.target = 5.0 + 1.5 * k_map * (x - x0) + (i % 2 ? 0.05 : -0.05);
+      k = net.Identify(n, net.Evaluate(n, x, v), true);
+    }
+    EXPECT_TRUE(k.ok);
+  }
+  // Still (v = 0, x constant, the target moving): the data has no slope to offer.
+  SmnnState s = s1;
+  s.motion = 1.0;
+  const SmnnEval still = net.Evaluate(s, s.origin + 0.5 * s.scale, 0.0);
+  s.path = PathMoments{};
+  for (int i = 0; i < 3 * static_cast<int>(c.slope_samples); ++i) {
+    s.target = 5.0 + 0.01 * i;
+    EXPECT_TRUE(net.Identify(s, still, true).ok);
+  }
+  net.Identify(s, still, false);
+  EXPECT_EQ(s.path.weight, 0.0);
+}
+
 // The map must fit the present force: |S| above fit_ratio × the peak force withholds k,
 // at the bound it does not; so does a force below onset_ratio × the peak, or a map whose
 // elastic force pulls; and a negative stiffness is never identified.

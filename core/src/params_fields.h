@@ -128,6 +128,9 @@ void Fields(Io& io, Is<SmnnConfidence> auto& c) {
   io.Number("onset_ratio", c.onset_ratio);
   io.Number("motion_min", c.motion_min);
   io.Number("motion_samples", c.motion_samples);
+  io.Number("slope_samples", c.slope_samples);
+  io.Number("slope_tolerance", c.slope_tolerance);
+  io.Number("slope_sd_ratio", c.slope_sd_ratio);
 }
 
 template <class Io>

@@ -44,6 +44,11 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "confidence.onset_ratio"), confidence.onset_ratio, 0.0, 1.0);
   CheckRange(JoinPath(path, "confidence.motion_min"), confidence.motion_min, 0.0, 1e3);
   CheckRange(JoinPath(path, "confidence.motion_samples"), confidence.motion_samples, 1.0, 1e9);
+  if (confidence.slope_samples != 0.0) {
+    CheckRange(JoinPath(path, "confidence.slope_samples"), confidence.slope_samples, 3.0, 1e9);
+  }
+  CheckRange(JoinPath(path, "confidence.slope_tolerance"), confidence.slope_tolerance, 0.0, 1e3);
+  CheckRange(JoinPath(path, "confidence.slope_sd_ratio"), confidence.slope_sd_ratio, 0.0, 1e3);
   CheckRange(JoinPath(path, "dead_zone"), dead_zone, 0.0, 1.0);
   if (input.scale_force > 0.0 && input.origin_force > 0.0 && !(input.scale_force > input.origin_force)) {
     throw ParamError(JoinPath(path, "input.scale_force"), "must exceed input.origin_force (" +
@@ -64,6 +69,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.confidence.onset_ratio = 0.01;
   p.confidence.motion_min = 0.01;
   p.confidence.motion_samples = 200;
+  p.confidence.slope_samples = 20;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
   p.boundary_damping = 0.1;
@@ -331,6 +337,39 @@ bool Smnn::Latch(SmnnState& s, const SmnnEval& e, double target) const {
   return false;
 }
 
+bool Smnn::SlopeAgrees(SmnnState& s, const SmnnEval& e, double v, bool in_contact) const {
+  const SmnnConfidence& c = p_.confidence;
+  if (c.slope_samples <= 0.0) return true;
+  PathMoments& m = s.path;
+  if (!in_contact) {
+    m = PathMoments{};
+    return true;
+  }
+  // Exponentially weighted means and centred moments (West's weighted update).
+  const double lambda = 1.0 - 1.0 / c.slope_samples;
+  m.weight = lambda * m.weight + 1.0;
+  const double a = 1.0 / m.weight;
+  const double dx = e.x - m.x, df = s.target - m.f, dv = v - m.v;
+  m.x += a * dx;
+  m.f += a * df;
+  m.v += a * dv;
+  const double b = 1.0 - a;
+  m.xx = lambda * m.xx + b * dx * dx;
+  m.xf = lambda * m.xf + b * dx * df;
+  m.ff = lambda * m.ff + b * df * df;
+  m.xv = lambda * m.xv + b * dx * dv;
+  if (m.weight <= 2.0 || !(m.xx > 0.0)) return true;
+  // The data's slope, dF̂s/dx along the recent path (least squares), and its variance
+  // (residual / (dof · Σ(x − x̄)²)); the map's slope along the same path, ∂NNF/∂x +
+  // ∂NNF/∂ẋ · dẋ/dx, the velocity term from the same regression of ẋ on x.
+  const double k_data = m.xf / m.xx;
+  const double residual = std::max(0.0, m.ff - k_data * m.xf);
+  const bool data_known = residual < c.slope_sd_ratio * c.slope_sd_ratio * k_data * k_data * (m.weight - 2.0) * m.xx;
+  if (!data_known) return true;
+  const double k_map = e.stiffness + e.damping * (m.xv / m.xx);
+  return std::abs(k_data - k_map) <= c.slope_tolerance * std::abs(e.stiffness);
+}
+
 StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contact) const {
   StiffnessEstimate out;
   // Two parts: the statistical spread σ_S²·gᵀPg, and how far learning has moved k here
@@ -354,7 +393,9 @@ StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contac
   if (std::isfinite(rate)) s.motion += (rate - s.motion) / p_.confidence.motion_samples;
   const bool moving = p_.metric == SmnnMetric::kEuclidean || p_.confidence.motion_min <= 0.0 ||
                       s.motion >= p_.confidence.motion_min;
-  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident && fits && passive && past_onset && moving;
+  const bool slope_agrees = p_.metric == SmnnMetric::kEuclidean || SlopeAgrees(s, e, v, in_contact);
+  out.ok = in_contact && learning && std::isfinite(e.stiffness) && confident && fits && passive && past_onset &&
+           moving && slope_agrees;
   if (out.ok) {
     s.k_held = e.stiffness;
     s.identified = true;

@@ -124,7 +124,6 @@ double Nz(double v) { return std::isfinite(v) ? v : 1e9; }  // no identified sam
 // it starts to). Filled from `fidelity --full`.
 const std::vector<std::string> kMeetsTargets = {
     "gel",
-    "sponge",
     "kv k=1000 b=0",
     "kv k=10000 b=0",
     "kv k=10000 b=100",
@@ -139,7 +138,9 @@ const std::vector<std::string> kMeetsTargets = {
     "gel surface 5 mm",
     "gel amplitude 0.50",
     "gel amplitude 2.00",
+    "gel amplitude 10.0",
     "gel omega 1.00",
+    "gel omega 10.0",
     "gel step",
     "gel chirp",
     "gel table",

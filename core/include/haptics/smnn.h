@@ -189,6 +189,9 @@ struct SmnnConfidence {
   double onset_ratio = 0.0;        //!< > 0: identified only while the target ≥ onset_ratio × peak |target| [-]
   double motion_min = 0.0;         //!< > 0: identified only while the recent mean |ẋ|/scale ≥ this [1/s]
   double motion_samples = 500;     //!< averaging length of |ẋ|/scale [samples]
+  double slope_samples = 0.0;      //!< > 0: the slope test's window, F̂s against x along the path [samples]
+  double slope_tolerance = 0.2;    //!< identified only while the map's slope along the path is within this of the data's [-]
+  double slope_sd_ratio = 0.1;     //!< the data's slope vetoes only while its own sd ≤ this × its value [-]
 };
 
 enum class SmnnMetric {
@@ -236,6 +239,14 @@ SmnnParams IdentifyingSmnnParams();
 //! sample, 26 neurons (Fig. 13). Memorize fits the input normalization to the data.
 SmnnParams MemorizationSmnnParams();
 
+//! Exponentially weighted moments of (x, F̂s, ẋ) over the present contact, for the slope
+//! test: means and centred second moments, weight Σλ^k [samples].
+struct PathMoments {
+  double weight = 0.0;
+  double x = 0.0, f = 0.0, v = 0.0;     //!< means [m], [N], [m/s]
+  double xx = 0.0, xf = 0.0, ff = 0.0, xv = 0.0;  //!< centred sums
+};
+
 struct SmnnState {
   InputWeights w1;           //!< W1 (n × p)
   HiddenVector w2;           //!< W2 (n × 1)
@@ -259,6 +270,7 @@ struct SmnnState {
   bool identified = false;    //!< some stiffness identified since the last (re)start
   double range_exceeded = 0.0;  //!< > 0: deepest extent of a press beyond range_max units; restart at the next press [m]
   bool unit_from_turn = false;  //!< the unit latched from a light touch (peak_scale_factor), not at scale_force
+  PathMoments path;             //!< recent (x, F̂s, ẋ) of this contact (slope test)
 };
 
 //! The published stiffness: (30) when identified, else the last identified value.
@@ -321,6 +333,9 @@ class Smnn {
   void RestartWithUnit(SmnnState& s, double scale) const;
   //! Latching of the contact-relative coordinates; true when this sample must not be learned.
   bool Latch(SmnnState& s, const SmnnEval& e, double target) const;
+  //! The slope test (header): updates the path moments; false when the data's own
+  //! slope along the path confidently disagrees with the map's.
+  bool SlopeAgrees(SmnnState& s, const SmnnEval& e, double v, bool in_contact) const;
 
   SmnnParams p_;
   const detail::SmnnKernels* kernels_;
