@@ -105,6 +105,7 @@ Smnn::Smnn() : kernels_(&detail::SelectSmnnKernels(SmnnIsa::kBaseline)) {}
 Smnn::Smnn(const SmnnParams& params, std::string_view path, SmnnIsa isa)
     : p_(params), kernels_(&detail::SelectSmnnKernels(isa)) {
   p_.Validate(path);
+  if (p_.confidence.slope_samples > 0.0) path_forgetting_ = 1.0 - 1.0 / p_.confidence.slope_samples;
 }
 
 SmnnIsa Smnn::isa() const {
@@ -346,7 +347,7 @@ bool Smnn::SlopeAgrees(SmnnState& s, const SmnnEval& e, double v, bool in_contac
     return true;
   }
   // Exponentially weighted means and centred moments (West's weighted update).
-  const double lambda = 1.0 - 1.0 / c.slope_samples;
+  const double lambda = path_forgetting_;
   m.weight = lambda * m.weight + 1.0;
   const double a = 1.0 / m.weight;
   const double dx = e.x - m.x, df = s.target - m.f, dv = v - m.v;
@@ -359,15 +360,15 @@ bool Smnn::SlopeAgrees(SmnnState& s, const SmnnEval& e, double v, bool in_contac
   m.ff = lambda * m.ff + b * df * df;
   m.xv = lambda * m.xv + b * dx * dv;
   if (m.weight <= 2.0 || !(m.xx > 0.0)) return true;
-  // The data's slope, dF̂s/dx along the recent path (least squares), and its variance
-  // (residual / (dof · Σ(x − x̄)²)); the map's slope along the same path, ∂NNF/∂x +
-  // ∂NNF/∂ẋ · dẋ/dx, the velocity term from the same regression of ẋ on x.
-  const double k_data = m.xf / m.xx;
-  const double residual = std::max(0.0, m.ff - k_data * m.xf);
-  const bool data_known = residual < c.slope_sd_ratio * c.slope_sd_ratio * k_data * k_data * (m.weight - 2.0) * m.xx;
+  // The data's slope, k_data = Σxf/Σxx (dF̂s/dx along the recent path, least squares),
+  // known when its variance, residual/((w − 2)·Σxx) with residual = Σff − k_data·Σxf, is
+  // below (slope_sd_ratio·k_data)²; the map's slope along the same path is ∂NNF/∂x +
+  // ∂NNF/∂ẋ·Σxv/Σxx (the velocity term from the regression of ẋ on x). Both tests are
+  // multiplied through by Σxx > 0 (no division on the real-time path).
+  const double sd2 = c.slope_sd_ratio * c.slope_sd_ratio;
+  const bool data_known = m.ff * m.xx - m.xf * m.xf < sd2 * (m.weight - 2.0) * m.xf * m.xf;
   if (!data_known) return true;
-  const double k_map = e.stiffness + e.damping * (m.xv / m.xx);
-  return std::abs(k_data - k_map) <= c.slope_tolerance * std::abs(e.stiffness);
+  return std::abs(m.xf - e.stiffness * m.xx - e.damping * m.xv) <= c.slope_tolerance * std::abs(e.stiffness) * m.xx;
 }
 
 StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contact) const {

@@ -339,6 +339,7 @@ class Smnn {
 
   SmnnParams p_;
   const detail::SmnnKernels* kernels_;
+  double path_forgetting_ = 0.0;  //!< 1 − 1/confidence.slope_samples (slope test)
 };
 
 //! A trained network: structure plus weights, immutable once built (memorized model,
