@@ -85,15 +85,16 @@ try {
   // Bounds above the figures measured over ten runs here (the change falls at a
   // different phase of the push each time): re-id at most 0.62 s, coverage 70-99 %,
   // wrong at most 3.3 %, p50 at most 2.9 %, except steel, the known miss: the network
-  // smooths its stiffness jump at 0.05 mm and claims it, and where the change falls
-  // decides whether the first presses after it are learned or restarted (re-id
-  // 0.01-1.37 s, coverage 37-79 %, wrong 8.8-18 %, p50 5.4-17 %). There the median is
-  // only held to not wrong (25 %); the deterministic core test holds steel tighter.
+  // smooths its stiffness jump at 0.05 mm, the slope test withholds those claims, and
+  // where the change falls decides how soon the first right ones come (four runs with the
+  // slope test: re-id 0.11-0.64 s, coverage 68-78 %, wrong 0.2-0.3 %, p50 5.0-5.7 %; the
+  // core test over the cycle: re-id up to 1.68 s, coverage down to 52 %; before the slope
+  // test, ten runs: wrong 8.8-18 %, p50 5.4-17 %, so the bounds were 25 %).
   // re-id within one operator period plus a margin: where the change falls in the cycle
   // decides it (Experiment.ReIdentifiesWhereverTheChangeFallsInTheCycle: 0.13-0.63 s, 1.26 s at worst with
   // the fixed velocity unit).
   const BOUNDS = { reid_s: 1.5, coverage: 0.55, wrong: 0.10, p50: 0.10 };
-  const STEEL = { reid_s: 2.0, coverage: 0.30, wrong: 0.25, p50: 0.25 };
+  const STEEL = { reid_s: 2.0, coverage: 0.40, wrong: 0.03, p50: 0.10 };
 
   // Gel: from t = 0.5 s (the scorer's rule), then memorize what was recorded.
   await waitFor(async () => (await lastT()) > SEGMENT_S, { timeout: 30_000, what: `t > ${SEGMENT_S} s on gel` });
