@@ -111,6 +111,17 @@
 // then let its velocity term carry more than all of the force, trading ∂/∂x against ∂/∂ẋ
 // along a trajectory on which x and ẋ move together (gel at 20 rad/s: k half the truth
 // on the fast release).
+// Slope test (`confidence.slope_samples` > 0). Along the contact's recent path (the last
+// slope_samples samples, exponentially weighted; cleared out of contact) the data has a
+// slope of its own, the least-squares k_data = Σ(x − x̄)(F̂s − F̄)/Σ(x − x̄)² [N/m], with
+// variance residual/((w − 2)·Σ(x − x̄)²); the map's slope along the same path is
+// ∂NNF/∂x + ∂NNF/∂ẋ·Σ(x − x̄)(ẋ − ẋ̄)/Σ(x − x̄)². Where k_data is known (its sd ≤
+// `slope_sd_ratio`·|k_data|) and the two differ by more than `slope_tolerance`·|k|, k is
+// not identified. A smooth network cannot follow a slope that jumps (steel: 62 → 120 kN/m
+// at 0.05 mm of a 0.13 mm press comes out as a ramp, 27 % low at the onset and 30-45 %
+// high below the jump), and none of the statistics above sees it: the map fits the force
+// there. Where x barely moves (a turnaround, a held force) k_data is not known and the
+// test is silent. The identifying configuration: 20 samples (2 ms), 20 %, 10 %.
 //
 // Re-identification. The position origin latches on a rising edge of the contact
 // detector only (never in the middle of a contact, e.g. right after the environment
