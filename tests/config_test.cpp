@@ -274,6 +274,15 @@ TEST(Config, OutOfRangeRejected) {
                  "estimator.smnn.confidence.onset_ratio");
   ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"onset_ratio": -0.01}}}})",
                  "estimator.smnn.confidence.onset_ratio");
+  // The slope test's window: 0 (off) or at least 3 samples (a slope and its variance).
+  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_samples": 2}}}})",
+                 "estimator.smnn.confidence.slope_samples");
+  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_samples": -20}}}})",
+                 "estimator.smnn.confidence.slope_samples");
+  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_tolerance": -0.2}}}})",
+                 "estimator.smnn.confidence.slope_tolerance");
+  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_sd_ratio": -0.1}}}})",
+                 "estimator.smnn.confidence.slope_sd_ratio");
   ExpectRejected(R"({"environment": {"type": "kelvin_voigt", "k": -1}})", "environment.k");
   ExpectRejected(R"({"environment": {"surface": 5}})", "environment.surface");
 }

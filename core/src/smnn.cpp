@@ -44,8 +44,9 @@ void SmnnParams::Validate(std::string_view path) const {
   CheckRange(JoinPath(path, "confidence.onset_ratio"), confidence.onset_ratio, 0.0, 1.0);
   CheckRange(JoinPath(path, "confidence.motion_min"), confidence.motion_min, 0.0, 1e3);
   CheckRange(JoinPath(path, "confidence.motion_samples"), confidence.motion_samples, 1.0, 1e9);
-  if (confidence.slope_samples != 0.0) {
-    CheckRange(JoinPath(path, "confidence.slope_samples"), confidence.slope_samples, 3.0, 1e9);
+  if (const double n = confidence.slope_samples; n != 0.0 && !(n >= 3.0 && n <= 1e9)) {
+    throw ParamError(JoinPath(path, "confidence.slope_samples"),
+                     FormatNumber(n) + " is out of range: must be 0 (off) or a finite number in [3, 1e9]");
   }
   CheckRange(JoinPath(path, "confidence.slope_tolerance"), confidence.slope_tolerance, 0.0, 1e3);
   CheckRange(JoinPath(path, "confidence.slope_sd_ratio"), confidence.slope_sd_ratio, 0.0, 1e3);
