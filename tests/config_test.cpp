@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "haptics/check.h"
 #include "haptics/experiment.h"
@@ -270,19 +271,16 @@ TEST(Config, OutOfRangeRejected) {
   ExpectRejected(R"({"estimator": {"rls": {"forgetting": 2}}})", "estimator.rls.forgetting");
   ExpectRejected(R"({"estimator": {"smnn": {"alpha": 0}}})", "estimator.smnn.alpha");
   ExpectRejected(R"({"estimator": {"smnn": {"boundary_damping": -0.1}}})", "estimator.smnn.boundary_damping");
-  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"onset_ratio": 1.5}}}})",
-                 "estimator.smnn.confidence.onset_ratio");
-  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"onset_ratio": -0.01}}}})",
-                 "estimator.smnn.confidence.onset_ratio");
-  // The slope test's window: 0 (off) or at least 3 samples (a slope and its variance).
-  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_samples": 2}}}})",
-                 "estimator.smnn.confidence.slope_samples");
-  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_samples": -20}}}})",
-                 "estimator.smnn.confidence.slope_samples");
-  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_tolerance": -0.2}}}})",
-                 "estimator.smnn.confidence.slope_tolerance");
-  ExpectRejected(R"({"estimator": {"smnn": {"confidence": {"slope_sd_ratio": -0.1}}}})",
-                 "estimator.smnn.confidence.slope_sd_ratio");
+  // Confidence fields; the slope test's window is 0 (off) or at least 3 samples (a slope
+  // and its variance).
+  const std::pair<const char*, double> confidence[] = {{"onset_ratio", 1.5},     {"onset_ratio", -0.01},
+                                                       {"slope_samples", 2.0},   {"slope_samples", -20.0},
+                                                       {"slope_tolerance", -0.2}, {"slope_sd_ratio", -0.1}};
+  for (const auto& [field, value] : confidence) {
+    json j;
+    j["estimator"]["smnn"]["confidence"][field] = value;
+    ExpectRejected(j, std::string("estimator.smnn.confidence.") + field);
+  }
   ExpectRejected(R"({"environment": {"type": "kelvin_voigt", "k": -1}})", "environment.k");
   ExpectRejected(R"({"environment": {"surface": 5}})", "environment.surface");
 }

@@ -295,6 +295,19 @@ SmnnState Latched(const Smnn& net, double origin, double extent) {
   return s;
 }
 
+// A latched network whose confidence statistics read settled: no learning activity, no
+// residual, one update, a 10 N peak, and a contact moving at `motion` units per second.
+SmnnState Settled(const Smnn& net, double motion) {
+  SmnnState s = Latched(net, 1e-3, 2e-4);
+  s.activity = 0.0;
+  s.residual_var = 0.0;
+  s.residual = 0.0;
+  s.updates = 1;
+  s.target_peak = 10.0;
+  s.motion = motion;
+  return s;
+}
+
 TEST(SmnnIdentifying, LatchesOriginAndScaleWithoutLearning) {
   const Smnn net(IdentifyingSmnnParams());
   const SmnnState initial = net.Initial(7);
@@ -452,13 +465,7 @@ TEST(SmnnIdentifying, AStillContactIsNotIdentifiedAndHoldsItsValue) {
   const Smnn net(IdentifyingSmnnParams());
   const SmnnConfidence& c = net.params().confidence;
   ASSERT_GT(c.motion_min, 0.0);
-  SmnnState s = Latched(net, 1e-3, 2e-4);
-  s.activity = 0.0;
-  s.residual_var = 0.0;
-  s.residual = 0.0;
-  s.updates = 1;
-  s.target_peak = 10.0;
-  s.motion = 100.0 * c.motion_min;
+  SmnnState s = Settled(net, 100.0 * c.motion_min);
   const SmnnEval still = net.Evaluate(s, s.origin + 0.5 * s.scale, 0.0);
   ASSERT_GT(still.stiffness, 0.0);
   ASSERT_TRUE(net.Identify(s, still, true).ok);
@@ -495,13 +502,7 @@ TEST(SmnnIdentifying, TheDataSlopeAlongThePathVetoesAMapThatDisagrees) {
   ASSERT_GT(c.slope_samples, 0.0);
   const double T = 1e-4;
   auto run = [&](double slope_ratio) {
-    SmnnState s = Latched(net, 1e-3, 2e-4);
-    s.activity = 0.0;
-    s.residual_var = 0.0;
-    s.residual = 0.0;
-    s.updates = 1;
-    s.target_peak = 10.0;
-    s.motion = 1.0;
+    SmnnState s = Settled(net, 1.0);
     const double x0 = s.origin + 0.5 * s.scale, v = 0.5 * s.scale;  // 0.5 units/s
     const double k_map = net.Evaluate(s, x0, v).stiffness;
     EXPECT_GT(k_map, 0.0);
