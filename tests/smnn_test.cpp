@@ -551,8 +551,13 @@ TEST(SmnnIdentifying, TheDataSlopeAlongThePathVetoesAMapThatDisagrees) {
     s.target = 5.0 + 0.01 * i;
     EXPECT_TRUE(net.Identify(s, still, true).ok);
   }
+  // A non-finite target leaves the test silent (no veto), and leaving contact clears it.
+  s.target = std::numeric_limits<double>::quiet_NaN();
+  net.Identify(s, still, true);
+  EXPECT_TRUE(std::isnan(s.path.f));
   net.Identify(s, still, false);
   EXPECT_EQ(s.path.weight, 0.0);
+  EXPECT_EQ(s.path.f, 0.0);
 }
 
 // The map must fit the present force: |S| above fit_ratio × the peak force withholds k,

@@ -347,7 +347,10 @@ bool Smnn::SlopeAgrees(SmnnState& s, const SmnnEval& e, double v, bool in_contac
     m = PathMoments{};
     return true;
   }
-  // Exponentially weighted means and centred moments (West's weighted update).
+  // Exponentially weighted means and centred moments (West's weighted update). The
+  // samples are finite: the experiment commits only finite plant and observer states. A
+  // non-finite one would make every comparison below false (the test silent) until the
+  // contact ends and the path is cleared.
   const double lambda = path_forgetting_;
   m.weight = lambda * m.weight + 1.0;
   const double a = 1.0 / m.weight;
