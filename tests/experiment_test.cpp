@@ -23,6 +23,13 @@ namespace {
 
 ExperimentConfig Defaults() { return LoadExperimentConfig(nlohmann::json::object()); }
 
+// The paper's sinusoid (the default operator profile) at another frequency [rad/s].
+nlohmann::json PaperSinusoidAt(double omega) {
+  nlohmann::json profile = DefaultConfigJson()["operator"]["profile"];
+  profile["omega"] = omega;
+  return profile;
+}
+
 // 10 s of the default experiment with `overrides` at `seed`, scored pointwise (score.h);
 // prints the SMNN's figures. Returns them and the network's restart count.
 struct ScoredRun {
@@ -213,7 +220,8 @@ TEST(Experiment, TheSettlingAfterAStepIsNotClaimed) {
 // 1 N one) leaves the neurons' range; the network restarts with a fitted unit at the
 // next press. When it restarted at once, at the deepest point, 4 of these 10 seeds
 // diverged (|f_nn| past 100 N, nothing identified, or 94-100 % of the claims wrong).
-// Measured: p90 9.1-14.2 %, coverage 78.3-80.9 %, wrong at most 0.52 %.
+// Measured: p90 8.8-12.9 %, coverage 77.5-80.0 %, wrong at most 0.22 % (before the slope
+// test: 9.1-14.2 %, 78.3-80.9 %, 0.52 %).
 TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
   const nlohmann::json softening = {{"type", "piecewise"},
                                     {"points", {{0.0, 20000.0}, {0.0008, 5000.0}}},
@@ -230,8 +238,9 @@ TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
 }
 
 // Steel on the paper's input: the network's smooth map cannot follow the stiffness jump
-// at 0.05 mm (62 → 120 kN/m) and is 25-50 % off on either side of it and at the onset;
-// the slope test withholds those claims (the data's own slope there is right). Measured
+// at 0.05 mm (62 → 120 kN/m); its wrong claims lie below the jump, a median 27 % low
+// (tests/fidelity/compare_runs.py, README "The slope test"); the slope test withholds
+// them (the data's own slope there is right). Measured
 // (seeds 1-10): wrong share at most 0.45 %, p90 at most 14.9 %, coverage at least
 // 61.2 % (without the slope test: 6.4 %, 20.8 %, 69.8 %); bounded at 1 %, 18 % and 55 %.
 TEST(Experiment, SteelsStiffnessJumpIsWithheldNotClaimedWrong) {
@@ -271,8 +280,7 @@ TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
 // release, 1.25-1.30 × k_true); bounded at 75 %, 20 % and 1 %.
 TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
   const nlohmann::json sponge = {{"type", "preset"}, {"name", "sponge"}, {"surface", 0.001}};
-  const nlohmann::json slow = {{"type", "sinusoid"}, {"amplitude", 6.5}, {"omega", 1.0},
-                               {"phase", -std::numbers::pi / 2.0}, {"offset", 6.5}};
+  const nlohmann::json slow = PaperSinusoidAt(1.0);
   for (int seed = 1; seed <= 10; ++seed) {
     const RunScore s = RunAndScore({{"environment", sponge}, {"operator", {{"profile", slow}}}}, seed).score;
     EXPECT_GE(s.k.smnn.coverage, 0.75) << "seed " << seed;
@@ -284,12 +292,11 @@ TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
 // A fast press (the gel at 20 rad/s): on the release the map lets its velocity term
 // carry more than all of the force, and its slope there is half the gel's; the
 // elastic-force condition of Smnn::Identify withholds those claims. Seeds 1-10: wrong
-// share at most 1.88 % and p90 at most 16.2 % measured (without the condition 5.89 % on
-// seed 2), bounded at 2.5 % and 20 %.
+// share at most 1.01 % and p90 at most 16.0 % measured (1.88 % and 16.2 % before the slope
+// test; without the condition 5.89 % on seed 2), bounded at 2.5 % and 20 %.
 TEST(Experiment, AFastReleaseIsNotClaimedWhereTheMapsElasticForcePulls) {
   const nlohmann::json gel = {{"type", "preset"}, {"name", "gel"}, {"surface", 0.001}};
-  const nlohmann::json fast = {{"type", "sinusoid"}, {"amplitude", 6.5}, {"omega", 20.0},
-                               {"phase", -std::numbers::pi / 2.0}, {"offset", 6.5}};
+  const nlohmann::json fast = PaperSinusoidAt(20.0);
   for (int seed = 1; seed <= 10; ++seed) {
     const RunScore s = RunAndScore({{"environment", gel}, {"operator", {{"profile", fast}}}}, seed).score;
     EXPECT_LE(s.k.smnn.wrong_share, 0.025) << "seed " << seed;

@@ -501,7 +501,8 @@ TEST(SmnnIdentifying, TheDataSlopeAlongThePathVetoesAMapThatDisagrees) {
   const SmnnConfidence& c = net.params().confidence;
   ASSERT_GT(c.slope_samples, 0.0);
   const double T = 1e-4;
-  auto run = [&](double slope_ratio) {
+  // F̂s rising at slope_ratio × the map's slope, ± noise [N] alternating per sample.
+  auto run = [&](double slope_ratio, double noise = 0.0) {
     SmnnState s = Settled(net, 1.0);
     const double x0 = s.origin + 0.5 * s.scale, v = 0.5 * s.scale;  // 0.5 units/s
     const double k_map = net.Evaluate(s, x0, v).stiffness;
@@ -510,11 +511,12 @@ TEST(SmnnIdentifying, TheDataSlopeAlongThePathVetoesAMapThatDisagrees) {
     for (int i = 0; i < 3 * static_cast<int>(c.slope_samples); ++i) {
       const double x = x0 + v * T * i;
       const SmnnEval e = net.Evaluate(s, x, v);
-      s.target = 5.0 + slope_ratio * k_map * (x - x0);
+      s.target = 5.0 + slope_ratio * k_map * (x - x0) + (i % 2 ? noise : -noise);
       k = net.Identify(s, e, true);
     }
-    const double k_data = s.path.xf / s.path.xx;
-    EXPECT_NEAR(k_data / k_map, slope_ratio, 1e-6);
+    if (noise == 0.0) {
+      EXPECT_NEAR(s.path.xf / s.path.xx / k_map, slope_ratio, 1e-6);
+    }
     return std::pair{k, s};
   };
   auto [agrees, s1] = run(1.0);
@@ -529,19 +531,7 @@ TEST(SmnnIdentifying, TheDataSlopeAlongThePathVetoesAMapThatDisagrees) {
   EXPECT_FALSE(low.ok);
   // Noisy (±0.05 N about a slope 1.5 × the map's, far more than the path's rise over
   // the window): the data's slope is not known to 10 %, and it does not veto.
-  {
-    SmnnState n = s1;
-    n.path = PathMoments{};
-    const double x0 = n.origin + 0.5 * n.scale, v = 0.5 * n.scale;
-    const double k_map = net.Evaluate(n, x0, v).stiffness;
-    StiffnessEstimate k;
-    for (int i = 0; i < 3 * static_cast<int>(c.slope_samples); ++i) {
-      const double x = x0 + v * T * i;
-      n.target = 5.0 + 1.5 * k_map * (x - x0) + (i % 2 ? 0.05 : -0.05);
-      k = net.Identify(n, net.Evaluate(n, x, v), true);
-    }
-    EXPECT_TRUE(k.ok);
-  }
+  EXPECT_TRUE(run(1.5, 0.05).first.ok);
   // Still (v = 0, x constant, the target moving): the data has no slope to offer.
   SmnnState s = s1;
   s.motion = 1.0;
