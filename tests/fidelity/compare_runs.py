@@ -3,8 +3,10 @@
 
 The README's Fidelity figures that are not rows of `fidelity --full` come from here:
 where a case's wrong claims lie (share on the release, penetration range, median
-k_nn/k_true), and the agreement check measured as a lead (claim k only where a second
-network, of another seed or another setting, agrees within a band). The estimate does
+k_nn/k_true), the agreement check measured as a lead (claim k only where a second
+network, of another seed or another setting, agrees within a band), and which of the
+first run's claims a second setting withholds (how many, how many wrong, how many within
+10 %). The estimate does
 not feed back into the loop, so both runs follow the same trajectory.
 
   compare_runs.py HAPTICSIM [--seeds 1-10 | 2,5,8] [--duration 10] [--set P=V ...]
@@ -83,6 +85,11 @@ def main():
                 agree_coverage = len(agree) / max(1, len(contact))
                 line += (f"; agreeing within {100 * a.band:.0f} %: coverage {100 * agree_coverage:.1f} %, "
                          f"wrong {100 * agree_wrong:.2f} %")
+                # The first run's claims the second does not make: how many, and how right.
+                withheld = [i for i in claims if other[i]["k_ok"] <= 0.5]
+                line += (f"; withheld by the second: {len(withheld)}, of them wrong "
+                         f"{sum(abs(ratio[i] - 1.0) > 0.25 for i in withheld)}, within 10 % "
+                         f"{sum(abs(ratio[i] - 1.0) <= 0.10 for i in withheld)}")
                 worst["agree_coverage"] = min(worst["agree_coverage"], agree_coverage)
                 worst["agree_wrong"] = max(worst["agree_wrong"], agree_wrong)
             print(line, flush=True)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """compare_runs.py against the C++ scorer: its coverage and wrong share for a run equal
 `hapticsim score`'s (windows[0].smnn, computed independently), and a run compared with an
-identical second run agrees with itself everywhere (the agreeing figures equal the run's).
+identical second run agrees with itself everywhere (the agreeing figures equal the run's,
+and it withholds none of the first run's claims).
 
   compare_runs_test.py HAPTICSIM
 """
@@ -25,6 +26,8 @@ def main(sim):
     assert m, out
     coverage, wrong, agree_coverage, agree_wrong = map(float, m.groups())
     assert (coverage, wrong) == (agree_coverage, agree_wrong), "a run must agree with itself everywhere"
+    withheld = re.search(r"withheld by the second: (\d+), of them wrong (\d+), within 10 % (\d+)", out)
+    assert withheld and withheld.groups() == ("0", "0", "0"), "an identical second run withholds nothing"
     assert wrong > 0.0, "the case must have wrong claims for the comparison to mean anything"
     score = json.loads(subprocess.run([sim, "score", "--duration", "10", "--set", "seed=2", "--set", FAST, "--json"],
                                       check=True, capture_output=True, text=True).stdout)["windows"][0]["smnn"]

@@ -118,8 +118,8 @@
 // ∂NNF/∂x + ∂NNF/∂ẋ·Σ(x − x̄)(ẋ − ẋ̄)/Σ(x − x̄)². Where k_data is known (its sd ≤
 // `slope_sd_ratio`·|k_data|) and the two differ by more than `slope_tolerance`·|k|, k is
 // not identified. A smooth network cannot follow a slope that jumps (steel: 62 → 120 kN/m
-// at 0.05 mm of a 0.13 mm press comes out as a ramp, 27 % low at the onset and 30-45 %
-// high below the jump), and none of the statistics above sees it: the map fits the force
+// at 0.05 mm of a 0.13 mm press comes out as a ramp; its wrong claims lie below the jump,
+// a median 27 % low), and none of the statistics above sees it: the map fits the force
 // there. Where x barely moves (a turnaround, a held force) k_data is not known and the
 // test is silent. The identifying configuration: 20 samples (2 ms), 20 %, 10 %.
 //
