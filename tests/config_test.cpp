@@ -275,7 +275,8 @@ TEST(Config, OutOfRangeRejected) {
   // and its variance).
   const std::pair<const char*, double> confidence[] = {{"onset_ratio", 1.5},     {"onset_ratio", -0.01},
                                                        {"slope_samples", 2.0},   {"slope_samples", -20.0},
-                                                       {"slope_tolerance", -0.2}, {"slope_sd_ratio", -0.1}};
+                                                       {"slope_tolerance", -0.2}, {"slope_sd_ratio", -0.1},
+                                                       {"curvature_tolerance", -0.1}, {"curvature_tolerance", 2e3}};
   for (const auto& [field, value] : confidence) {
     json j;
     j["estimator"]["smnn"]["confidence"][field] = value;

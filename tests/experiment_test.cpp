@@ -252,6 +252,26 @@ TEST(Experiment, SteelsStiffnessJumpIsWithheldNotClaimedWrong) {
   }
 }
 
+// A softening material (4341 N/m to 0.64 mm, falling to 1302 N/m at 1.91 mm and beyond)
+// pressed 5 mm at 11.87 rad/s (case 56 of `tests/fidelity/random_cases.py --seed 14`):
+// every cycle follows the same ellipse in (x, ẋ), where ẋ² is a function of x, and the
+// map carried part of the softening in a term even in ẋ. It then matched the data's slope
+// along the path (the slope test silent) while claiming 1.3-1.4 × k_true over the deep
+// half; the velocity-curvature test (Smnn::SlopeAgrees) withholds those claims. Measured
+// (seeds 1-10): wrong share at most 3.6 % (without the test 15.7 % on seed 1 and 36.7 %
+// on seed 10); bounded at 5 %. Coverage is low (10-57 %): most of the press lies beyond
+// the input range the unit latched at 1 N gives the neurons.
+TEST(Experiment, AVelocityTermThatFakesTheSofteningIsNotClaimed) {
+  const nlohmann::json softening = {
+      {"type", "piecewise"}, {"points", {{0.0, 4341.0}, {0.000637, 4341.0}, {0.001912, 1302.0}}}, {"surface", 0.001}};
+  const nlohmann::json fast = {{"type", "sinusoid"}, {"amplitude", 4.7}, {"omega", 11.87},
+                               {"phase", -std::numbers::pi / 2}, {"offset", 4.7}};
+  for (int seed = 1; seed <= 10; ++seed) {
+    const RunScore s = RunAndScore({{"environment", softening}, {"operator", {{"profile", fast}}}}, seed).score;
+    EXPECT_LE(s.k.smnn.wrong_share, 0.05) << "seed " << seed;
+  }
+}
+
 // A heavily damped soft material (Kelvin-Voigt 1 kN/m, 100 N·s/m, the paper's input):
 // b·ẋ carries the 1 N that latches the unit at a tenth of a millimetre, the 13 N press
 // then goes 12 mm deep, out of the neurons' range, and the material never releases, so

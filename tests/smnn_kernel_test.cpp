@@ -103,7 +103,8 @@ TEST_P(SmnnKernelTest, InstructionSetPathsAreBitIdentical) {
   for (const Sample& p : PressAndRelease(40000, 5)) {
     const SmnnEval ea = avx2.Evaluate(a, p.x, p.v), eb = baseline.Evaluate(b, p.x, p.v);
     ASSERT_TRUE(SameBits(ea.force, eb.force) && SameBits(ea.stiffness, eb.stiffness) &&
-                SameBits(ea.damping, eb.damping) && SameBits(ea.stiffness_var, eb.stiffness_var) &&
+                SameBits(ea.damping, eb.damping) && SameBits(ea.damping_curvature, eb.damping_curvature) &&
+                SameBits(ea.stiffness_var, eb.stiffness_var) &&
                 SameBits(ea.hidden, eb.hidden) && SameBits(ea.slope_x, eb.slope_x));
     ASSERT_TRUE(SameBits(avx2.Learn(a, ea, p.target), baseline.Learn(b, eb, p.target)));
     const StiffnessEstimate ka = avx2.Identify(a, ea, p.target > 0.05), kb = baseline.Identify(b, eb, p.target > 0.05);
@@ -140,6 +141,7 @@ TEST_P(SmnnKernelTest, ForwardPassMatchesAStraightforwardImplementation) {
       const Eigen::VectorXd x = e.input;
       Eigen::VectorXd tau(n), g(n);
       double force = 0.0, force_scale = 0.0, dx = 0.0, dx_scale = 0.0, dv = 0.0, dv_scale = 0.0;
+      double dvv = 0.0, dvv_scale = 0.0;  // ∂²NNF/∂X_v² = Σ w2_i f''(a_i) w1_i,v², f'' = −2τf'
       for (int i = 0; i < n; ++i) {
         double a = 0.0;
         for (int j = 0; j < prm.inputs(); ++j) a += s.w1(i, j) * x(j);
@@ -152,6 +154,8 @@ TEST_P(SmnnKernelTest, ForwardPassMatchesAStraightforwardImplementation) {
         force_scale += std::abs(s.w2(i));
         dx_scale += std::abs(s.w2(i) * s.w1(i, 0));
         dv_scale += std::abs(s.w2(i) * s.w1(i, 1));
+        dvv += s.w2(i) * (-2.0 * tau(i) * slope) * s.w1(i, 1) * s.w1(i, 1);
+        dvv_scale += std::abs(2.0 * s.w2(i) * s.w1(i, 1) * s.w1(i, 1));
       }
       const double scale = s.scale_latched ? s.scale : prm.input.position_scale;  // (30) is per metre
       // The velocity unit follows the latched position unit when velocity_rate is set.
@@ -162,8 +166,10 @@ TEST_P(SmnnKernelTest, ForwardPassMatchesAStraightforwardImplementation) {
       ASSERT_NEAR(e.force, force, 1e-14 * force_scale);
       ASSERT_NEAR(e.stiffness * scale, dx, 1e-14 * dx_scale);
       ASSERT_NEAR(e.damping * velocity_unit, dv, 1e-14 * dv_scale);
+      const double curvature = e.damping_curvature * velocity_unit * velocity_unit;
+      ASSERT_NEAR(curvature, dvv, 1e-14 * dvv_scale);
       worst = std::max({worst, std::abs(e.force - force) / force_scale, std::abs(e.stiffness * scale - dx) / dx_scale,
-                        std::abs(e.damping * velocity_unit - dv) / dv_scale});
+                        std::abs(e.damping * velocity_unit - dv) / dv_scale, std::abs(curvature - dvv) / dvv_scale});
       if (prm.metric == SmnnMetric::kInformation) {
         const Eigen::MatrixXd P = s.metric.topLeftCorner(n, n);
         const double gpg = g.dot(P * g);

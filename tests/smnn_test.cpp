@@ -56,7 +56,8 @@ class SmnnTest : public ::testing::TestWithParam<Case> {
 };
 
 // (30) and its ẋ counterpart equal central differences of NNF, through the input
-// normalization (offset and scales), with and without the bias input.
+// normalization (offset and scales), with and without the bias input; ∂²NNF/∂ẋ² (the
+// velocity-curvature test's) equals the central difference of ∂NNF/∂ẋ.
 TEST_P(SmnnTest, AnalyticStiffnessAndDampingEqualFiniteDifferences) {
   const Smnn net(P());
   std::mt19937_64 rng(3);
@@ -69,14 +70,18 @@ TEST_P(SmnnTest, AnalyticStiffnessAndDampingEqualFiniteDifferences) {
       const SmnnEval e = net.Evaluate(s, x, v);
       const double kx = (net.Evaluate(s, x + hx, v).force - net.Evaluate(s, x - hx, v).force) / (2 * hx);
       const double kv = (net.Evaluate(s, x, v + hv).force - net.Evaluate(s, x, v - hv).force) / (2 * hv);
+      const double kvv = (net.Evaluate(s, x, v + hv).damping - net.Evaluate(s, x, v - hv).damping) / (2 * hv);
       // Scale: Σ|w2| bounds |NNF|, so Σ|w2|/scale bounds the derivatives' size.
       const double sx = s.w2.cwiseAbs().sum() / P().input.position_scale;
       const double sv = s.w2.cwiseAbs().sum() / P().input.velocity_scale;
-      worst = std::max({worst, std::abs(kx - e.stiffness) / sx, std::abs(kv - e.damping) / sv});
+      const double svv = sv / P().input.velocity_scale;
+      worst = std::max({worst, std::abs(kx - e.stiffness) / sx, std::abs(kv - e.damping) / sv,
+                        std::abs(kvv - e.damping_curvature) / svv});
       // Measured worst relative residual 2.0e-10 (rounding over h = 1e-6 units and the
       // h² term); tolerance 2e-9, 10x.
       ASSERT_NEAR(e.stiffness, kx, 2e-9 * sx) << "seed " << seed << " x=" << x << " v=" << v;
       ASSERT_NEAR(e.damping, kv, 2e-9 * sv) << "seed " << seed << " x=" << x << " v=" << v;
+      ASSERT_NEAR(e.damping_curvature, kvv, 2e-9 * svv) << "seed " << seed << " x=" << x << " v=" << v;
     }
   }
   RecordProperty("worst_relative_fd_residual", FormatNumber(worst));

@@ -131,6 +131,7 @@ void Fields(Io& io, Is<SmnnConfidence> auto& c) {
   io.Number("slope_samples", c.slope_samples);
   io.Number("slope_tolerance", c.slope_tolerance);
   io.Number("slope_sd_ratio", c.slope_sd_ratio);
+  io.Number("curvature_tolerance", c.curvature_tolerance);
 }
 
 template <class Io>

@@ -50,6 +50,7 @@ void SmnnParams::Validate(std::string_view path) const {
   }
   CheckRange(JoinPath(path, "confidence.slope_tolerance"), confidence.slope_tolerance, 0.0, 1e3);
   CheckRange(JoinPath(path, "confidence.slope_sd_ratio"), confidence.slope_sd_ratio, 0.0, 1e3);
+  CheckRange(JoinPath(path, "confidence.curvature_tolerance"), confidence.curvature_tolerance, 0.0, 1e3);
   CheckRange(JoinPath(path, "dead_zone"), dead_zone, 0.0, 1.0);
   if (input.scale_force > 0.0 && input.origin_force > 0.0 && !(input.scale_force > input.origin_force)) {
     throw ParamError(JoinPath(path, "input.scale_force"), "must exceed input.origin_force (" +
@@ -71,6 +72,7 @@ SmnnParams IdentifyingSmnnParams() {
   p.confidence.motion_min = 0.01;
   p.confidence.motion_samples = 200;
   p.confidence.slope_samples = 20;
+  p.confidence.curvature_tolerance = 0.1;
   p.metric_init = 300.0;
   p.metric_trace_max = 100.0;
   p.boundary_damping = 0.1;
@@ -155,6 +157,7 @@ SmnnEval Smnn::Evaluate(const SmnnState& s, double x, double v) const {
   // (30) through the chain rule: ∂NNF/∂x = Σ w2_i (1 − τ_i²) w1_i0 / scale.
   e.stiffness = dx / scale;
   e.damping = dv / velocity_scale;
+  e.damping_curvature = -2.0 * sums.dvv / (velocity_scale * velocity_scale);
   return e;
 }
 
@@ -364,6 +367,12 @@ bool Smnn::SlopeAgrees(SmnnState& s, const SmnnEval& e, double v, bool in_contac
   m.ff = lambda * m.ff + b * df * df;
   m.xv = lambda * m.xv + b * dx * dv;
   if (m.weight <= 2.0 || !(m.xx > 0.0)) return true;
+  // Velocity curvature (header): for a material linear in ẋ the map's k is off by about
+  // ∂²NNF/∂ẋ²·ẋ·dẋ/dx along the path, dẋ/dx = Σxv/Σxx; multiplied through by Σxx.
+  if (c.curvature_tolerance > 0.0 &&
+      std::abs(e.damping_curvature * v * m.xv) > c.curvature_tolerance * std::abs(e.stiffness) * m.xx) {
+    return false;
+  }
   // The data's slope, k_data = Σxf/Σxx (dF̂s/dx along the recent path, least squares),
   // known when its variance, residual/((w − 2)·Σxx) with residual = Σff − k_data·Σxf, is
   // below (slope_sd_ratio·k_data)²; the map's slope along the same path is ∂NNF/∂x +

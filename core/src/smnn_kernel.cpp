@@ -105,7 +105,7 @@ template <int kN>
   const double* w1v = w1 + n;
   const double* w1b = w1 + 2 * n;
   const V4 zero{0.0, 0.0, 0.0, 0.0};
-  V4 force = zero, dx = zero, dv = zero;
+  V4 force = zero, dx = zero, dv = zero, dvv = zero;
   // A fixed neuron count: every block's activation first, then their tanh together.
   constexpr int kBlocks = kN / kLanes;
   V4 activation[kBlocks > 0 ? kBlocks : 1];
@@ -133,9 +133,11 @@ template <int kN>
     Store(g + b, slope * wx);      // ∂τ_i/∂x·scale
     const V4 gain = wo * slope;
     dx += gain * wx;
-    dv += gain * wv;
+    const V4 gain_v = gain * wv;
+    dv += gain_v;
+    dvv += gain_v * (t * wv);  // f''(a) = −2 τ f'(a)
   }
-  ForwardSums sums{Sum(force), Sum(dx), Sum(dv), 0.0};
+  ForwardSums sums{Sum(force), Sum(dx), Sum(dv), 0.0, Sum(dvv)};
   if (vector_end < n) {  // the last n mod 4 neurons, through the same tanh
     V4 a = zero;
     for (int i = vector_end; i < n; ++i) {
@@ -150,7 +152,9 @@ template <int kN>
       g[i] = slope * w1x[i];
       const double gain = w2[i] * slope;
       sums.dx += gain * w1x[i];
-      sums.dv += gain * w1v[i];
+      const double gain_v = gain * w1v[i];
+      sums.dv += gain_v;
+      sums.dvv += gain_v * (tau[i] * w1v[i]);
     }
   }
   if (p != nullptr) {

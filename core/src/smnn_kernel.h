@@ -28,6 +28,7 @@ struct ForwardSums {
   double dx = 0.0;     //!< Σ w2_i f'(a_i) w1_i,x
   double dv = 0.0;     //!< Σ w2_i f'(a_i) w1_i,v
   double gpg = 0.0;    //!< gᵀPg with g_i = f'(a_i) w1_i,x (information metric only)
+  double dvv = 0.0;    //!< Σ w2_i f'(a_i) τ_i w1_i,v²: ∂²NNF/∂X_v² = −2·dvv
 };
 
 struct SmnnKernels {

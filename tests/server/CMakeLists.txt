@@ -12,6 +12,9 @@ foreach(t api stream slow traversal sigterm awake)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_test.py $<TARGET_FILE:haptic-server> ${t})
   set_tests_properties(server_${t} PROPERTIES TIMEOUT 180 LABELS server)
 endforeach()
+# server_awake judges the loop's skipped steps per second (at most 0.1 %): not beside
+# another test's real-time loop (it failed with 0.7 % beside server_slow under ctest -j2).
+set_tests_properties(server_awake PROPERTIES RUN_SERIAL TRUE)
 
 # Binary telemetry decoded by an independent decoder (struct) against the JSON form of
 # the same rows, and hostile format negotiation.

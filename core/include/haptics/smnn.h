@@ -122,6 +122,15 @@
 // a median 27 % low), and none of the statistics above sees it: the map fits the force
 // there. Where x barely moves (a turnaround, a held force) k_data is not known and the
 // test is silent. The identifying configuration: 20 samples (2 ms), 20 %, 10 %.
+// Velocity curvature (`confidence.curvature_tolerance` > 0, on the same path). Every
+// material here is linear in ṗ, F = E(p) + B(p)·ṗ, so ∂²F/∂ẋ² = 0. Along one periodic
+// path (a sinusoid's ellipse in (x, ẋ)) ẋ² is a function of x, and a map can carry part
+// of the force's dependence on x in a term even in ẋ: it then has the data's slope
+// along the path while its ∂NNF/∂x is wrong, by −∂²NNF/∂ẋ²·ẋ·dẋ/dx to first order
+// (dẋ/dx = Σ(x − x̄)(ẋ − ẋ̄)/Σ(x − x̄)², the path's own). Where that exceeds
+// curvature_tolerance·|k|, k is not identified (a softening material at 12 rad/s,
+// pressed 5 mm: claimed 1.3 × k_true over the deep half without it). The identifying
+// configuration: 10 %.
 //
 // Re-identification. The position origin latches on a rising edge of the contact
 // detector only (never in the middle of a contact, e.g. right after the environment
@@ -203,6 +212,7 @@ struct SmnnConfidence {
   double slope_samples = 0.0;      //!< > 0: the slope test's window, F̂s against x along the path [samples]
   double slope_tolerance = 0.2;    //!< identified only while the map's slope along the path is within this of the data's [-]
   double slope_sd_ratio = 0.1;     //!< the data's slope vetoes only while its own sd ≤ this × its value [-]
+  double curvature_tolerance = 0.0;  //!< > 0 (with slope_samples > 0): identified only while the map's k error implied by ∂²NNF/∂ẋ² along the path is within this of |k| [-]
 };
 
 enum class SmnnMetric {
@@ -299,6 +309,7 @@ struct SmnnEval {
   double force = 0.0;      //!< NNF [N]
   double stiffness = 0.0;  //!< ∂NNF/∂x [N/m]
   double damping = 0.0;    //!< ∂NNF/∂ẋ [N·s/m]
+  double damping_curvature = 0.0;  //!< ∂²NNF/∂ẋ² [N·s²/m²]
   double stiffness_var = 0.0;  //!< gᵀPg/scale²: var(k)/σ_S² (information metric only) [1/m²]
   HiddenVector slope_x;        //!< g·scale: f'(a_i) w1_i,x
 };
