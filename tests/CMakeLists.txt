@@ -73,9 +73,9 @@ add_test(NAME compare_runs COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_
 set_tests_properties(compare_runs PROPERTIES TIMEOUT 120)
 add_test(NAME random_cases COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fidelity/random_cases_test.py $<TARGET_FILE:hapticsim>)
 set_tests_properties(random_cases PROPERTIES TIMEOUT 120)
-# Out of the matrix, held as a ratchet: seed 11's 60 random cases flag 4 today (README,
+# Out of the matrix, held as a ratchet: seed 11's 60 random cases flag 3 today (README,
 # Outside the matrix); more means the estimator got worse where nobody tuned it.
-add_test(NAME random_cases_ratchet COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fidelity/random_cases.py $<TARGET_FILE:hapticsim> --seed 11 --cases 60 --max-flagged 4)
+add_test(NAME random_cases_ratchet COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fidelity/random_cases.py $<TARGET_FILE:hapticsim> --seed 11 --cases 60 --max-flagged 3)
 set_tests_properties(random_cases_ratchet PROPERTIES TIMEOUT 300)
 
 # Ten-minute runs of each preset: the stiffness holds (tests/long_run_test.py).

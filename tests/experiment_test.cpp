@@ -220,7 +220,7 @@ TEST(Experiment, TheSettlingAfterAStepIsNotClaimed) {
 // 1 N one) leaves the neurons' range; the network restarts with a fitted unit at the
 // next press. When it restarted at once, at the deepest point, 4 of these 10 seeds
 // diverged (|f_nn| past 100 N, nothing identified, or 94-100 % of the claims wrong).
-// Measured: p90 8.8-12.9 %, coverage 77.5-80.0 %, wrong at most 0.22 % (before the slope
+// Measured: p90 8.4-12.3 %, coverage 76.1-79.4 %, wrong at most 0.17 % (before the slope
 // test: 9.1-14.2 %, 78.3-80.9 %, 0.52 %).
 TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
   const nlohmann::json softening = {{"type", "piecewise"},
@@ -241,8 +241,8 @@ TEST(Experiment, APressBeyondTheNetworksRangeIsLearnedFromTheNextPress) {
 // at 0.05 mm (62 → 120 kN/m); its wrong claims lie below the jump, a median 27 % low
 // (tests/fidelity/compare_runs.py, README "The slope test"); the slope test withholds
 // them (the data's own slope there is right). Measured
-// (seeds 1-10): wrong share at most 0.45 %, p90 at most 14.9 %, coverage at least
-// 61.2 % (without the slope test: 6.4 %, 20.8 %, 69.8 %); bounded at 1 %, 18 % and 55 %.
+// (seeds 1-10): wrong share at most 0.38 %, p90 at most 14.3 %, coverage at least
+// 60.4 % (without the slope test: 6.4 %, 20.8 %, 69.8 %); bounded at 1 %, 18 % and 55 %.
 TEST(Experiment, SteelsStiffnessJumpIsWithheldNotClaimedWrong) {
   for (int seed = 1; seed <= 10; ++seed) {
     const RunScore s = RunAndScore({{"environment", {{"name", "steel"}}}}, seed).score;
@@ -258,8 +258,9 @@ TEST(Experiment, SteelsStiffnessJumpIsWithheldNotClaimedWrong) {
 // map carried part of the softening in a term even in ẋ. It then matched the data's slope
 // along the path (the slope test silent) while claiming 1.3-1.4 × k_true over the deep
 // half; the velocity-curvature test (Smnn::SlopeAgrees) withholds those claims. Measured
-// (seeds 1-10): wrong share at most 3.6 % (without the test 15.7 % on seed 1 and 36.7 %
-// on seed 10); bounded at 5 %. Coverage is low (10-57 %): most of the press lies beyond
+// (seeds 1-10): wrong share at most 2.5 % (3.6 % with the slope tolerance a share of the
+// map's k; without the test 15.7 % on seed 1 and 36.7 % on seed 10); bounded at 5 %.
+// Coverage is low (9-53 %): most of the press lies beyond
 // the input range the unit latched at 1 N gives the neurons.
 TEST(Experiment, AVelocityTermThatFakesTheSofteningIsNotClaimed) {
   const nlohmann::json softening = {
@@ -278,8 +279,8 @@ TEST(Experiment, AVelocityTermThatFakesTheSofteningIsNotClaimed) {
 // every later onset lies about a millimetre deeper than the first. The range guard's
 // restart at the next press fits the unit to that depth; when the moved-surface restart
 // preempted it, the unit re-latched too small at every press and nothing was identified
-// in 10 s (coverage 0 on every seed). Measured: p90 5.0-13.2 %, coverage 66-75 %, wrong
-// at most 0.91 % (seeds 1-10); bounded at 20 %, 60 % and 2 %.
+// in 10 s (coverage 0 on every seed). Measured: p90 4.6-12.8 %, coverage 64-74 %, wrong
+// at most 0.86 % (seeds 1-10); bounded at 20 %, 60 % and 2 %.
 TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
   const nlohmann::json damped = {{"type", "kelvin_voigt"}, {"k", 1000.0}, {"b", 100.0}, {"surface", 0.001}};
   for (int seed = 1; seed <= 10; ++seed) {
@@ -295,7 +296,7 @@ TEST(Experiment, AHeavilyDampedSoftMaterialIsIdentifiedAfterItsFirstPress) {
 // turning back and latches a 0.1 mm unit; the press then goes on to 1.6 mm, 16 units. With
 // that unit kept, the whole first press (6 s) was out of range and unlearned (coverage
 // 29.4 % on the worst seed); re-latched the regular way once the force passes scale_force
-// out of range, it is learned from 0.6 s. Measured: coverage 83.2-88.8 %, p90 5.3-12.7 %,
+// out of range, it is learned from 0.6 s. Measured: coverage 82.3-88.8 %, p90 4.9-11.5 %,
 // wrong 0.00 % (seed 5's 1.97 % before the slope test: the shallowest 0.16 mm of the first
 // release, 1.25-1.30 × k_true); bounded at 75 %, 20 % and 1 %.
 TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
@@ -312,7 +313,7 @@ TEST(Experiment, ASlowPressAfterABounceIsLearnedFromItsFirstPress) {
 // A fast press (the gel at 20 rad/s): on the release the map lets its velocity term
 // carry more than all of the force, and its slope there is half the gel's; the
 // elastic-force condition of Smnn::Identify withholds those claims. Seeds 1-10: wrong
-// share at most 1.01 % and p90 at most 16.0 % measured (1.88 % and 16.2 % before the slope
+// share at most 1.04 % and p90 at most 14.6 % measured (1.88 % and 16.2 % before the slope
 // test; without the condition 5.89 % on seed 2), bounded at 2.5 % and 20 %.
 TEST(Experiment, AFastReleaseIsNotClaimedWhereTheMapsElasticForcePulls) {
   const nlohmann::json gel = {{"type", "preset"}, {"name", "gel"}, {"surface", 0.001}};
@@ -347,8 +348,8 @@ TEST(Experiment, SetEnvironmentChangesTheTruth) {
 // network, as PATCH and "Load as environment" do): the estimator re-identifies by
 // itself: k_ok comes back after the next contact, and each material's pointwise figures
 // over its segment stay within bounds set above the measured figures (k_ok back after
-// 0.36 / 1.10 / 0.12 / 0.59 s; wrong share 0.00 / 0.28 / 0.00 / 0.00 %; coverage 89 / 62 /
-// 94 / 81 % for gel / steel / sponge / network). The network misses the 0.5 s,
+// 0.36 / 1.10 / 0.12 / 0.59 s; wrong share 0.00 / 0.23 / 0.00 / 0.00 %; coverage 89 / 61 /
+// 94 / 80 % for gel / steel / sponge / network). The network misses the 0.5 s,
 // steel its 0.5 s and coverage: the slope test withholds the map's first claims on
 // steel, wrong across its stiffness jump at 0.05 mm (without it: back after 0.42 s,
 // wrong share 5.5 %). (Before the origin check of a fast impact, steel's wrong share here
@@ -429,8 +430,8 @@ TEST(Experiment, ReIdentifiesWhereverTheChangeFallsInTheCycle) {
 }
 
 // The same for the change from gel to steel, gel's segment lengthened by 0-1.3 s, steel
-// scored over the next 7 s. Measured: re-id 0.38-1.68 s, p90 11.1-13.1 %, coverage
-// 52.1-70.7 %, wrong 0.07-0.41 % (without the slope test: 0.27-1.43 s, 19.7-27.7 %,
+// scored over the next 7 s. Measured: re-id 0.38-1.68 s, p90 10.5-12.9 %, coverage
+// 51.6-69.9 %, wrong 0.06-0.37 % (without the slope test: 0.27-1.43 s, 19.7-27.7 %,
 // 60.8-84.5 %, 4.3-11.0 %); the bounds sit just outside those.
 TEST(Experiment, ReIdentifiesSteelWhereverTheChangeFallsInTheCycle) {
   double worst = 0.0;

@@ -13,12 +13,12 @@ for gel, the dashboard's default experiment: the tenth minute's median |k/k_true
 within 5 %; for the sponge (nonlinear): the last minute's p90 at most half of RLS
 Kelvin-Voigt's. Steel misses the coverage part: the law settles on the network's
 least-squares compromise across the 0.05 mm jump; the test prints MISSED for it and
-holds the level it settles at: the last minute's p90 at most 16 %, wrong share at most
-3 %, coverage at least 78 % (the slope test withholds the claims across the jump that
+holds the level it settles at: the last minute's p90 at most 13 %, wrong share at most
+1 %, coverage at least 80 % (the slope test withholds the claims across the jump that
 the map gets wrong). Measured (README table): p90 first / last minute gel 3.8 / 4.4 %,
-sponge 3.3 / 2.6 % (RLS 57.9 %), steel 15.5 / 12.2 %; wrong share gel and sponge
-0 / 0 %, steel 0.20 / 1.04 %; coverage in the last minute gel 97 %, sponge 95 %, steel
-83 %; gel's tenth-minute median 2.1 %.
+sponge 3.3 / 2.6 % (RLS 57.9 %), steel 15.2 / 11.5 %; wrong share gel and sponge
+0 / 0 %, steel 0.02 / 0.40 %; coverage in the first / last minute gel 97 / 96 %, sponge
+95 / 95 %, steel 61 / 83 %; gel's tenth-minute median 2.1 %.
 """
 import json
 import subprocess
@@ -46,6 +46,7 @@ def main():
             continue
         line = (f"{material}: p90 {100 * first['k_err_p90']:.1f} % -> {100 * last['k_err_p90']:.1f} %, "
                 f"wrong {100 * first['wrong_share']:.2f} % -> {100 * last['wrong_share']:.2f} %, "
+                f"coverage {100 * first['coverage']:.0f} % -> {100 * last['coverage']:.0f} %, "
                 f"p50 of the last minute {100 * last['k_err_p50']:.1f} %, "
                 f"RLS p90 of the last minute {100 * w[-1]['rls']['k_err_p90']:.1f} %")
         print(line)
@@ -54,10 +55,10 @@ def main():
         if material == "steel":
             print(f"steel: issue target (last minute within 2 points of the first, wrong within 1 point, "
                   f"coverage >= 90 %) {'met' if held else 'MISSED'}")
-            if last["k_err_p90"] > 0.16 or last["wrong_share"] > 0.03 or last["coverage"] < 0.78:
+            if last["k_err_p90"] > 0.13 or last["wrong_share"] > 0.01 or last["coverage"] < 0.80:
                 failures.append(f"steel: the last minute (p90 {last['k_err_p90']:.3f}, wrong "
                                 f"{last['wrong_share']:.3f}, coverage {last['coverage']:.3f}) is worse than the level "
-                                "it settles at (p90 <= 0.16, wrong <= 0.03, coverage >= 0.78)")
+                                "it settles at (p90 <= 0.13, wrong <= 0.01, coverage >= 0.80)")
             continue
         if last["k_err_p90"] > first["k_err_p90"] + 0.02:
             failures.append(f"{material}: the last minute's p90 exceeds the first's by more than 2 points")

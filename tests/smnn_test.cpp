@@ -534,6 +534,11 @@ TEST(SmnnIdentifying, TheDataSlopeAlongThePathVetoesAMapThatDisagrees) {
   EXPECT_NE(disagrees.k, 0.0);  // held from the first samples, before the path was known
   auto [low, s4] = run(0.6);
   EXPECT_FALSE(low.ok);
+  // The tolerance is a share of the smaller slope: the map 1/0.82 = 1.22 × the data's
+  // slope differs by 0.18 k, more than 0.2 × the data's 0.82 k (a share of the map's own
+  // k, 0.2 k, would let it pass); at 1/0.85 = 1.18 × it is within.
+  EXPECT_FALSE(run(0.82).first.ok);
+  EXPECT_TRUE(run(0.85).first.ok);
   // Noisy (±0.05 N about a slope 1.5 × the map's, far more than the path's rise over
   // the window): the data's slope is not known to 10 %, and it does not veto.
   EXPECT_TRUE(run(1.5, 0.05).first.ok);

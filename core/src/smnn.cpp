@@ -376,12 +376,15 @@ bool Smnn::SlopeAgrees(SmnnState& s, const SmnnEval& e, double v, bool in_contac
   // The data's slope, k_data = Σxf/Σxx (dF̂s/dx along the recent path, least squares),
   // known when its variance, residual/((w − 2)·Σxx) with residual = Σff − k_data·Σxf, is
   // below (slope_sd_ratio·k_data)²; the map's slope along the same path is ∂NNF/∂x +
-  // ∂NNF/∂ẋ·Σxv/Σxx (the velocity term from the regression of ẋ on x). Both tests are
-  // multiplied through by Σxx > 0 (no division on the real-time path).
+  // ∂NNF/∂ẋ·Σxv/Σxx (the velocity term from the regression of ẋ on x), and the two agree
+  // within slope_tolerance × the smaller of |k| and |k_data| (a share of the map's own k
+  // would give a map above the data the larger slack). Both tests are multiplied
+  // through by Σxx > 0 (no division on the real-time path).
   const double sd2 = c.slope_sd_ratio * c.slope_sd_ratio;
   const bool data_known = m.ff * m.xx - m.xf * m.xf < sd2 * (m.weight - 2.0) * m.xf * m.xf;
   if (!data_known) return true;
-  return std::abs(m.xf - e.stiffness * m.xx - e.damping * m.xv) <= c.slope_tolerance * std::abs(e.stiffness) * m.xx;
+  return std::abs(m.xf - e.stiffness * m.xx - e.damping * m.xv) <=
+         c.slope_tolerance * std::min(std::abs(e.stiffness) * m.xx, std::abs(m.xf));
 }
 
 StiffnessEstimate Smnn::Identify(SmnnState& s, const SmnnEval& e, bool in_contact) const {

@@ -152,6 +152,7 @@ const std::vector<std::string> kMeetsTargets = {
     "sponge omega 15.0",
     "sponge omega 20.0",
     "sponge step",
+    "sponge table",
     "sponge mass 0.09",
     "sponge mass 0.15",
     "steel amplitude 0.50",

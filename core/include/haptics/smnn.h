@@ -116,11 +116,11 @@
 // slope of its own, the least-squares k_data = Σ(x − x̄)(F̂s − F̄)/Σ(x − x̄)² [N/m], with
 // variance residual/((w − 2)·Σ(x − x̄)²); the map's slope along the same path is
 // ∂NNF/∂x + ∂NNF/∂ẋ·Σ(x − x̄)(ẋ − ẋ̄)/Σ(x − x̄)². Where k_data is known (its sd ≤
-// `slope_sd_ratio`·|k_data|) and the two differ by more than `slope_tolerance`·|k|, k is
-// not identified. A smooth network cannot follow a slope that jumps (steel: 62 → 120 kN/m
-// at 0.05 mm of a 0.13 mm press comes out as a ramp; its wrong claims lie below the jump,
-// a median 27 % low), and none of the statistics above sees it: the map fits the force
-// there. Where x barely moves (a turnaround, a held force) k_data is not known and the
+// `slope_sd_ratio`·|k_data|) and the two differ by more than `slope_tolerance` × the
+// smaller of |k| and |k_data|, k is not identified. A smooth network cannot follow a
+// slope that jumps (steel: 62 → 120 kN/m at 0.05 mm of a 0.13 mm press comes out as a
+// ramp; its wrong claims lie below the jump, a median 27 % low), and none of the
+// statistics above sees it: the map fits the force there. Where x barely moves (a turnaround, a held force) k_data is not known and the
 // test is silent. The identifying configuration: 20 samples (2 ms), 20 %, 10 %.
 // Velocity curvature (`confidence.curvature_tolerance` > 0, on the same path). Every
 // material here is linear in ṗ, F = E(p) + B(p)·ṗ, so ∂²F/∂ẋ² = 0. Along one periodic
