@@ -120,8 +120,9 @@
 // smaller of |k| and |k_data|, k is not identified. A smooth network cannot follow a
 // slope that jumps (steel: 62 → 120 kN/m at 0.05 mm of a 0.13 mm press comes out as a
 // ramp; its wrong claims lie below the jump, a median 27 % low), and none of the
-// statistics above sees it: the map fits the force there. Where x barely moves (a turnaround, a held force) k_data is not known and the
-// test is silent. The identifying configuration: 20 samples (2 ms), 20 %, 10 %.
+// statistics above sees it: the map fits the force there. Where x barely moves (a
+// turnaround, a held force) k_data is not known and the test is silent. The identifying
+// configuration: 20 samples (2 ms), 20 %, 10 %.
 // Velocity curvature (`confidence.curvature_tolerance` > 0, on the same path). Every
 // material here is linear in ṗ, F = E(p) + B(p)·ṗ, so ∂²F/∂ẋ² = 0. Along one periodic
 // path (a sinusoid's ellipse in (x, ẋ)) ẋ² is a function of x, and a map can carry part
@@ -210,7 +211,7 @@ struct SmnnConfidence {
   double motion_min = 0.0;         //!< > 0: identified only while the recent mean |ẋ|/scale ≥ this [1/s]
   double motion_samples = 500;     //!< averaging length of |ẋ|/scale [samples]
   double slope_samples = 0.0;      //!< > 0: the slope test's window, F̂s against x along the path [samples]
-  double slope_tolerance = 0.2;    //!< identified only while the map's slope along the path is within this of the data's [-]
+  double slope_tolerance = 0.2;    //!< identified only while the map's slope along the path is within this × the smaller of the two slopes of the data's [-]
   double slope_sd_ratio = 0.1;     //!< the data's slope vetoes only while its own sd ≤ this × its value [-]
   double curvature_tolerance = 0.0;  //!< > 0 (with slope_samples > 0): identified only while the map's k error implied by ∂²NNF/∂ẋ² along the path is within this of |k| [-]
 };
