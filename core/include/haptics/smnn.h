@@ -211,7 +211,7 @@ struct SmnnConfidence {
   double motion_min = 0.0;         //!< > 0: identified only while the recent mean |ẋ|/scale ≥ this [1/s]
   double motion_samples = 500;     //!< averaging length of |ẋ|/scale [samples]
   double slope_samples = 0.0;      //!< > 0: the slope test's window, F̂s against x along the path [samples]
-  double slope_tolerance = 0.2;    //!< identified only while the map's slope along the path is within this × the smaller of the two slopes of the data's [-]
+  double slope_tolerance = 0.2;    //!< identified only while the map's slope along the path differs from the data's by at most this × the smaller of the two [-]
   double slope_sd_ratio = 0.1;     //!< the data's slope vetoes only while its own sd ≤ this × its value [-]
   double curvature_tolerance = 0.0;  //!< > 0 (with slope_samples > 0): identified only while the map's k error implied by ∂²NNF/∂ẋ² along the path is within this of |k| [-]
 };
