@@ -86,10 +86,11 @@ try {
   // different phase of the push each time): re-id at most 0.62 s, coverage 70-99 %,
   // wrong at most 3.3 %, p50 at most 2.9 %, except steel, the known miss: the network
   // smooths its stiffness jump at 0.05 mm, the slope test withholds those claims, and
-  // where the change falls decides how soon the first right ones come (four runs with the
-  // slope test: re-id 0.11-0.64 s, coverage 68-78 %, wrong 0.2-0.3 %, p50 5.0-5.7 %; the
-  // core test over the cycle: re-id up to 1.68 s, coverage down to 52 %; before the slope
-  // test, ten runs: wrong 8.8-18 %, p50 5.4-17 %, so the bounds were 25 %).
+  // where the change falls decides how soon the first right ones come (three runs on the
+  // present code: re-id 0.39-0.63 s, coverage 69-72 %, wrong 0.2-0.3 %, p50 5.1-5.6 %;
+  // four with the slope test's first tolerance: 0.11-0.64 s, 68-78 %, 0.2-0.3 %,
+  // 5.0-5.7 %; the core test over the cycle: re-id up to 1.68 s, coverage down to 52 %;
+  // before the slope test, ten runs: wrong 8.8-18 %, p50 5.4-17 %, so the bounds were 25 %).
   // re-id within one operator period plus a margin: where the change falls in the cycle
   // decides it (Experiment.ReIdentifiesWhereverTheChangeFallsInTheCycle: 0.13-0.63 s, 1.26 s at worst with
   // the fixed velocity unit).
